@@ -2,7 +2,7 @@
 //! them as FMI 2.0 co-simulation FMUs.
 
 use clap::{Parser, Subcommand};
-use gyroflex::cli::{build, check, load_model, matrices, modes, simulate};
+use gyroflex::cli::{build, check, linearize, load_model, matrices, modes, simulate};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -54,6 +54,18 @@ enum Command {
     Matrices {
         model: Option<PathBuf>,
         /// State as JSON: {"t": .., "x": [..]} or {"<state variable>": value, ..}.
+        #[arg(long)]
+        state: Option<PathBuf>,
+        /// Output file; the format follows the extension (.json, .npz, .mat).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Linear state-space model A, B, C, D (inputs and outputs those of the
+    /// FMU, quaternions as rotation vectors) about the initial or a given
+    /// state, as .json, .npz or .mat.
+    Linearize {
+        model: Option<PathBuf>,
+        /// State as JSON (as for `matrices`).
         #[arg(long)]
         state: Option<PathBuf>,
         /// Output file; the format follows the extension (.json, .npz, .mat).
@@ -127,6 +139,15 @@ fn run(cli: Cli) -> Result<(), String> {
         } => {
             let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
             eprintln!("{}", matrices::run(&m, state.as_deref(), &output)?);
+            Ok(())
+        }
+        Command::Linearize {
+            model,
+            state,
+            output,
+        } => {
+            let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
+            eprintln!("{}", linearize::run(&m, state.as_deref(), &output)?);
             Ok(())
         }
         Command::Modes {

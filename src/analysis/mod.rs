@@ -3,6 +3,7 @@
 //! (`gyroflex modes`, [`modes`]). See `docs/analysis.md`.
 
 pub mod export;
+pub mod linearize;
 pub mod modes;
 
 use crate::dynamics::{global_matrices, Inputs, State, StateLayout, Workspace};
