@@ -27,10 +27,11 @@ echo "== cargo test --workspace --release"
 cargo test --workspace --release
 
 if [ ! -x .venv/bin/python ]; then
-    echo "== creating .venv with fmpy and pytest"
+    echo "== creating .venv"
     python3 -m venv .venv
-    .venv/bin/pip install --quiet fmpy pytest
 fi
+echo "== Python packages (scripts/python-requirements.txt: fmpy, pytest, numpy, scipy)"
+.venv/bin/pip install --quiet -r scripts/python-requirements.txt
 
 fmus="$(mktemp -d)"
 trap 'rm -rf "$fmus"' EXIT

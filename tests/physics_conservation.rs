@@ -46,13 +46,14 @@ fn momentum_and_energy_are_conserved_torque_free() {
     }
 }
 
-/// The example models as written (locked gimbals and constant-speed wheels
-/// whose motors do work): momentum is still conserved and E − W_motor is
-/// constant, with the same tolerance argument as above.
+/// The example models as written apart from their dampers (locked gimbals,
+/// servo loops and constant-speed wheels whose motors do work): momentum is
+/// still conserved and E − W_motor is constant, with the same tolerance
+/// argument as above.
 #[test]
 fn energy_change_equals_motor_work_in_every_example() {
     for path in example_models() {
-        let s = with_dopri(spec(&path), 1e-12, 1e-12);
+        let s = with_dopri(undamped(spec(&path)), 1e-12, 1e-12);
         let mut sim = Simulation::new(build(&s));
         let (dh, dp, de) = drift(&mut sim, 5.0, 0.5);
         let name = path.file_name().unwrap().to_string_lossy();

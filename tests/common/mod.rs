@@ -28,7 +28,7 @@ pub fn spec_from_str(text: &str) -> ModelFile {
 }
 
 /// Every device a free VSCMG in torque mode (so zero commands mean zero
-/// motor torques) and every damper removed.
+/// motor torques) and every damper removed ([`undamped`]).
 pub fn torque_free(mut s: ModelFile) -> ModelFile {
     for d in &mut s.vscmgs {
         d.kind = DeviceKind::Vscmg;
@@ -37,8 +37,16 @@ pub fn torque_free(mut s: ModelFile) -> ModelFile {
             d.i_gg = 1e-3;
         }
     }
+    undamped(s)
+}
+
+/// Every hinge damper and all modal damping removed.
+pub fn undamped(mut s: ModelFile) -> ModelFile {
     for b in &mut s.bodies {
         b.joint.damping = None;
+        if let Some(f) = &mut b.flex {
+            f.damping_ratio = None;
+        }
     }
     s
 }
