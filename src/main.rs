@@ -68,6 +68,10 @@ enum Command {
         /// State as JSON (as for `matrices`).
         #[arg(long)]
         state: Option<PathBuf>,
+        /// Operating inputs as JSON: {"<input name>": value, ..} (default:
+        /// zero torques and loads, commands holding the state's rates).
+        #[arg(long)]
+        inputs: Option<PathBuf>,
         /// Output file; the format follows the extension (.json, .npz, .mat).
         #[arg(short, long)]
         output: PathBuf,
@@ -144,10 +148,14 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Linearize {
             model,
             state,
+            inputs,
             output,
         } => {
             let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
-            eprintln!("{}", linearize::run(&m, state.as_deref(), &output)?);
+            eprintln!(
+                "{}",
+                linearize::run(&m, state.as_deref(), inputs.as_deref(), &output)?
+            );
             Ok(())
         }
         Command::Modes {

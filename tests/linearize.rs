@@ -6,7 +6,7 @@
 mod common;
 use common::*;
 use gyroflex::analysis::linearize::{
-    inverse_right_jacobian, linearize, quat_exp, StateSpace, TangentChart,
+    inverse_right_jacobian, linearize, linearize_with_inputs, quat_exp, StateSpace, TangentChart,
 };
 use gyroflex::dynamics::{derivative, global_matrices, Inputs, State, StateLayout, Workspace};
 use gyroflex::math::rotation::{quat_conj, quat_mul, quat_to_rotation_vector};
@@ -244,6 +244,42 @@ axis = [0.0, 0.0, 1.0]
         .position(|s| s == "rod.joint.q[1]")
         .unwrap();
     assert!((ss.c[(yq, iq)] - 1.0).abs() < 1e-12);
+}
+
+/// About a trim: a constant hinge torque τ holds the pendulum at θ* with
+/// m g l sin θ* = τ; there `A[u, q] = −m g l cos θ* / I_O`. The operating
+/// input comes through `linearize_with_inputs`.
+#[test]
+fn pendulum_about_a_trim_torque() {
+    let text = r#"
+name = "pendulum"
+gravity = [0.0, -9.81, 0.0]
+[[body]]
+name = "rod"
+parent = "ground"
+mass = 2.0
+com = [0.0, -0.7, 0.0]
+inertia = [0.2, 0.1, 0.3]
+[body.joint]
+type = "revolute"
+axis = [0.0, 0.0, 1.0]
+"#;
+    let model = build(&spec_from_str(text));
+    let (mgl, i_o) = (2.0 * 9.81 * 0.7, 0.3 + 2.0 * 0.49);
+    let theta: f64 = 0.6;
+    let tau = mgl * theta.sin();
+    let mut st = State::initial(&model);
+    st.x[0] = theta;
+    let trim = [("rod.joint.tau[1]".to_string(), tau)];
+    let ss = linearize_with_inputs(&model, &st, &trim).unwrap();
+    let (iq, iu) = (0, 1);
+    assert_eq!(ss.state_labels[iq], "rod.joint.q[1]");
+    // θ* is an equilibrium under the trim torque.
+    let want = -mgl * theta.cos() / i_o;
+    assert!((ss.a[(iu, iq)] - want).abs() < 1e-9 * want.abs());
+    let bad = [("rod.joint.tau[9]".to_string(), 1.0)];
+    let err = linearize_with_inputs(&model, &st, &bad).unwrap_err();
+    assert!(err.contains("rod.joint.tau[9]"), "{err}");
 }
 
 /// Issue #5 item 4: the bus with two flexible arrays and four VSCMGs in

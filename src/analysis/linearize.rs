@@ -352,6 +352,26 @@ fn step_for(v: f64) -> f64 {
 /// assert_eq!(ss.b.ncols(), ss.input_labels.len());
 /// ```
 pub fn linearize(model: &Model, state: &State) -> Result<StateSpace, String> {
+    linearize_with_inputs(model, state, &[])
+}
+
+/// [`linearize`] about operating inputs: `inputs` overrides the default
+/// value of named FMU inputs (`("rod.joint.tau[1]", 0.5)`, a trim torque or
+/// a gravity-compensating load). An unknown name is an error.
+///
+/// ```
+/// let model = gyroflex::examples::builtin().unwrap();
+/// let x = gyroflex::dynamics::State::initial(&model);
+/// let trim = [("cmg1.u_g_cmd".to_string(), 0.01)];
+/// let ss = gyroflex::analysis::linearize::linearize_with_inputs(&model, &x, &trim).unwrap();
+/// let k = ss.input_labels.iter().position(|n| n == "cmg1.u_g_cmd").unwrap();
+/// assert_eq!(ss.w0[k], 0.01);
+/// ```
+pub fn linearize_with_inputs(
+    model: &Model,
+    state: &State,
+    inputs: &[(String, f64)],
+) -> Result<StateSpace, String> {
     let mut sim = Simulation::try_new(model.clone())?;
     sim.state.t = state.t;
     sim.state.x.copy_from_slice(&state.x);
@@ -361,6 +381,14 @@ pub fn linearize(model: &Model, state: &State) -> Result<StateSpace, String> {
         sim.inputs.omega_cmd[i] = state.x[l.omega().start + i];
     }
     let table = VariableTable::new(model);
+    for (name, value) in inputs {
+        let var = table
+            .find(name)
+            .map(|i| table.variables[i].var)
+            .filter(|&v| variables::read_input(&sim, v).is_some())
+            .ok_or_else(|| format!("\"{name}\" is not an input of the model"))?;
+        variables::write_input(&mut sim, var, *value);
+    }
     let inputs: Vec<Var> = table.inputs().map(|(_, v)| v.var).collect();
     let input_labels: Vec<String> = table.inputs().map(|(_, v)| v.name.clone()).collect();
     let outputs: Vec<Var> = table.outputs().map(|(_, v)| v.var).collect();
