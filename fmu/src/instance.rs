@@ -6,6 +6,7 @@
 
 use crate::fmi2::*;
 use crate::machine::{Func, State};
+use gyroflex::model::schema::Method;
 use gyroflex::model::{Model, ModelFile};
 use gyroflex::package::description::{guid_of_json, LOG_CATEGORIES};
 use gyroflex::parameters::{FmuCausality, FmuKind, FmuTable, ParamKey};
@@ -369,8 +370,24 @@ impl Instance {
         Ok(())
     }
 
-    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Res {
+    /// `tolerance` (when the host defines it) becomes the relative tolerance
+    /// of the adaptive integrator, as if `solver.rtol` were set; a later
+    /// `fmi2SetReal` of `solver.rtol` overrides it. The fixed-step RK4 has no
+    /// tolerance: it is ignored there, with an info line.
+    pub fn setup_experiment(
+        &mut self,
+        start: f64,
+        stop: Option<f64>,
+        tolerance: Option<f64>,
+    ) -> Res {
         self.check(Func::SetupExperiment)?;
+        if let Some(tol) = tolerance {
+            if !(tol.is_finite() && tol > 0.0) {
+                return Err(Fault::error(format!(
+                    "fmi2SetupExperiment: expected a finite tolerance > 0, found {tol}"
+                )));
+            }
+        }
         if !start.is_finite() {
             return Err(Fault::error(format!(
                 "fmi2SetupExperiment: expected a finite startTime, found {start}"
@@ -381,6 +398,17 @@ impl Instance {
                 return Err(Fault::error(format!(
                     "fmi2SetupExperiment: expected a finite stopTime >= startTime = {start}, found {s}"
                 )));
+            }
+        }
+        if let Some(tol) = tolerance {
+            if self.spec.solver.method == Method::Dopri5 {
+                self.spec.solver.rtol = tol;
+                self.params_dirty = true;
+            } else {
+                self.log(
+                    fmi2Warning,
+                    &format!("fmi2SetupExperiment: tolerance {tol} ignored: solver.method is rk4 (fixed step)"),
+                );
             }
         }
         self.start_time = start;

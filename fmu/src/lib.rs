@@ -209,8 +209,8 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetupExperiment(
     c: fmi2Component,
-    _toleranceDefined: fmi2Boolean,
-    _tolerance: fmi2Real,
+    toleranceDefined: fmi2Boolean,
+    tolerance: fmi2Real,
     startTime: fmi2Real,
     stopTimeDefined: fmi2Boolean,
     stopTime: fmi2Real,
@@ -219,6 +219,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
         i.setup_experiment(
             startTime,
             (stopTimeDefined != fmi2False).then_some(stopTime),
+            (toleranceDefined != fmi2False).then_some(tolerance),
         )
     })
 }

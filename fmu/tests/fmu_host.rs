@@ -765,3 +765,63 @@ fn strings_from_get_string_stay_valid_until_the_next_call() {
         );
     }
 }
+
+/// `fmi2SetupExperiment`'s tolerance sets the adaptive integrator's
+/// relative tolerance: the FMU then reproduces the CLI run of the model
+/// with `solver.rtol` at that value bit for bit (and differs from the run
+/// at the model's own tolerance). With RK4 it is ignored; a tolerance that
+/// is not finite and positive is an error.
+#[test]
+fn the_experiment_tolerance_sets_the_adaptive_integrators_rtol() {
+    use gyroflex::model::schema::Method;
+    let base = bus();
+    let mut spec = base.spec.clone();
+    spec.solver.method = Method::Dopri5;
+    spec.solver.rtol = 1e-5;
+    spec.solver.atol = 1e-12;
+    let model = Model::from_spec(&spec).unwrap();
+    spec.solver.rtol = 1e-11;
+    let tight = Model::from_spec(&spec).unwrap();
+    let (_, own) = parse_csv(&run(model.clone(), &RunOptions::default()).unwrap());
+    let (_, expected) = parse_csv(&run(tight, &RunOptions::default()).unwrap());
+    assert_ne!(bits(&own), bits(&expected));
+    let u = package(&model);
+    let api = u.load();
+    let inst = Inst::new(&api, &u, "tolerance");
+    unsafe {
+        assert_eq!(
+            (api.SetupExperiment)(inst.c, fmi2True, -1.0, 0.0, fmi2False, 0.0),
+            fmi2Error
+        );
+        assert!(inst
+            .env
+            .messages()
+            .contains("expected a finite tolerance > 0"));
+        // After fmi2Error the state machine allows reset, not a new setup.
+        assert_eq!((api.Reset)(inst.c), fmi2OK);
+        assert_eq!(
+            (api.SetupExperiment)(inst.c, fmi2True, 1e-11, 0.0, fmi2False, 0.0),
+            fmi2OK
+        );
+        assert_eq!((api.EnterInitializationMode)(inst.c), fmi2OK);
+        assert_eq!((api.ExitInitializationMode)(inst.c), fmi2OK);
+    }
+    let rows = run_rows(&inst, &model, model.simulation.t_end);
+    assert_eq!(bits(&rows), bits(&expected));
+    // RK4: the tolerance changes nothing.
+    let rk4 = bus();
+    let (_, expected) = parse_csv(&run(rk4.clone(), &RunOptions::default()).unwrap());
+    let u = package(&rk4);
+    let api = u.load();
+    let inst = Inst::new(&api, &u, "tolerance-rk4");
+    unsafe {
+        assert_eq!(
+            (api.SetupExperiment)(inst.c, fmi2True, 1e-3, 0.0, fmi2False, 0.0),
+            fmi2OK
+        );
+        assert_eq!((api.EnterInitializationMode)(inst.c), fmi2OK);
+        assert_eq!((api.ExitInitializationMode)(inst.c), fmi2OK);
+    }
+    let rows = run_rows(&inst, &rk4, rk4.simulation.t_end);
+    assert_eq!(bits(&rows), bits(&expected));
+}
