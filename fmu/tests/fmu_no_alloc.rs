@@ -36,7 +36,7 @@ fn do_step_and_get_real_allocate_nothing_after_initialization() {
             env: std::ptr::null_mut(),
         };
         let mut inst = Instance::from_model("a", "{guid}".into(), model, logger, false);
-        inst.setup_experiment(0.0, None).unwrap();
+        inst.setup_experiment(0.0, None, None).unwrap();
         inst.enter_initialization_mode().unwrap();
         inst.exit_initialization_mode().unwrap();
         let vrs: Vec<u32> = inst.table.outputs().map(|(i, _)| i as u32).collect();
