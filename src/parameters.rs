@@ -9,11 +9,53 @@
 //! [`Model::from_spec`], which validates it again.
 
 use crate::model::schema::Formulation;
+use crate::model::schema::{BeamFileSpec, FlexSpec};
 use crate::model::{JointKind, Model, ModelFile};
 use crate::variables::{Causality, Var, VariableTable};
 
 /// The five inertias of a VSCMG, in the order of the model file.
 pub const DEVICE_INERTIAS: [&str; 5] = ["I_Gs", "I_Gt", "I_Gg", "I_Ws", "I_Wt"];
+
+/// The properties of a beam-generated flexible body that are parameters
+/// (name in the model file, unit, meaning); changing one regenerates the
+/// modes when the model is rebuilt.
+pub const BEAM_PROPERTIES: [(&str, &str, &str); 7] = [
+    ("length", "m", "Length"),
+    ("EI_y", "N.m2", "Bending stiffness about the local y axis"),
+    ("EI_z", "N.m2", "Bending stiffness about the local z axis"),
+    ("EA", "N", "Axial stiffness"),
+    ("GJ", "N.m2", "Torsional stiffness"),
+    ("mass_per_length", "kg/m", "Mass per length"),
+    (
+        "polar_inertia_per_length",
+        "kg.m",
+        "Torsional rotary inertia per length",
+    ),
+];
+
+/// Number of modes of a flexible body's specification, when it says so
+/// itself (a beam, inline nodal data; files are inlined when packaged).
+fn spec_modes(f: &FlexSpec) -> Option<usize> {
+    if let Some(b) = &f.beam {
+        return Some(b.modes);
+    }
+    f.nodal.as_ref().map(|n| n.modes.len())
+}
+
+fn beam_property(b: &mut BeamFileSpec, k: usize) -> &mut f64 {
+    [
+        &mut b.length,
+        &mut b.ei_y,
+        &mut b.ei_z,
+        &mut b.ea,
+        &mut b.gj,
+        &mut b.mass_per_length,
+        &mut b.polar_inertia_per_length,
+    ]
+    .into_iter()
+    .nth(k)
+    .expect("index into BEAM_PROPERTIES")
+}
 
 /// A parameter. Bodies are numbered as in the model file (`file_index`),
 /// devices as in the file, hinge coordinates and speeds from 0.
@@ -27,6 +69,13 @@ pub enum ParamKey {
     JointU0(usize, usize),
     JointStiffness(usize, usize),
     JointDamping(usize, usize),
+    /// Initial modal coordinate / rate `k` of a flexible body.
+    FlexEta0(usize, usize),
+    FlexEtaDot0(usize, usize),
+    /// Damping ratio of mode `k` of a flexible body.
+    FlexDampingRatio(usize, usize),
+    /// Index into [`BEAM_PROPERTIES`] of a beam-generated body.
+    BeamProperty(usize, usize),
     Gamma0(usize),
     GammaDot0(usize),
     Omega0(usize),
@@ -110,6 +159,18 @@ impl ParamKey {
             JointU0(b, k) => opt_get(&spec.bodies[b].joint.u0, k, 0.0),
             JointStiffness(b, k) => opt_get(&spec.bodies[b].joint.stiffness, k, 0.0),
             JointDamping(b, k) => opt_get(&spec.bodies[b].joint.damping, k, 0.0),
+            FlexEta0(b, k) => opt_get(&flex(spec, b).eta0, k, 0.0),
+            FlexEtaDot0(b, k) => opt_get(&flex(spec, b).eta_dot0, k, 0.0),
+            FlexDampingRatio(b, k) => match flex(spec, b).damping_ratio.as_deref() {
+                // One value for every mode.
+                Some([z]) => *z,
+                Some(list) => list.get(k).copied().unwrap_or(0.0),
+                None => 0.0,
+            },
+            BeamProperty(b, k) => {
+                let mut beam = flex(spec, b).beam.clone().expect("a beam body");
+                *beam_property(&mut beam, k)
+            }
             Gamma0(d) => spec.vscmgs[d].gamma0,
             GammaDot0(d) => spec.vscmgs[d].gamma_dot0,
             Omega0(d) => spec.vscmgs[d].omega0,
@@ -177,6 +238,29 @@ impl ParamKey {
                 let (_, (_, nu)) = dims(spec, b);
                 opt_set(&mut spec.bodies[b].joint.damping, nu, k, value, |_| 0.0)
             }
+            FlexEta0(b, k) | FlexEtaDot0(b, k) | FlexDampingRatio(b, k) => {
+                let f = spec.bodies[b].flex.as_mut().expect("a flexible body");
+                let n = spec_modes(f).expect("a flexible body with a mode count");
+                match self {
+                    FlexEta0(..) => opt_set(&mut f.eta0, n, k, value, |_| 0.0),
+                    FlexEtaDot0(..) => opt_set(&mut f.eta_dot0, n, k, value, |_| 0.0),
+                    _ => {
+                        // A single ratio stands for every mode: expand it first.
+                        let z0 = match f.damping_ratio.as_deref() {
+                            Some([z]) => *z,
+                            _ => 0.0,
+                        };
+                        if f.damping_ratio.as_ref().is_some_and(|l| l.len() == 1) {
+                            f.damping_ratio = Some(vec![z0; n]);
+                        }
+                        opt_set(&mut f.damping_ratio, n, k, value, |_| 0.0)
+                    }
+                }
+            }
+            BeamProperty(b, k) => {
+                let f = spec.bodies[b].flex.as_mut().expect("a flexible body");
+                *beam_property(f.beam.as_mut().expect("a beam body"), k) = value;
+            }
             Gamma0(d) => spec.vscmgs[d].gamma0 = value,
             GammaDot0(d) => spec.vscmgs[d].gamma_dot0 = value,
             Omega0(d) => spec.vscmgs[d].omega0 = value,
@@ -220,6 +304,10 @@ impl ParamKey {
             ParamKey::GimbalTorqueLimit(_) | ParamKey::WheelTorqueLimit(_)
         )
     }
+}
+
+fn flex(spec: &ModelFile, b: usize) -> &FlexSpec {
+    spec.bodies[b].flex.as_ref().expect("a flexible body")
 }
 
 /// One parameter with its name, unit and meaning.
@@ -340,6 +428,42 @@ pub fn parameters(spec: &ModelFile) -> Vec<Parameter> {
                 spring_units(unit).1,
                 format!("Damper constant on speed {} of the hinge of {n}", k + 1),
             );
+        }
+        let Some(f) = &body.flex else { continue };
+        let Some(nm) = spec_modes(f) else { continue };
+        for k in 0..nm {
+            push(
+                format!("{n}.flex.eta0[{}]", k + 1),
+                ParamKey::FlexEta0(b, k),
+                "1",
+                format!("Initial modal coordinate {} of {n}", k + 1),
+            );
+        }
+        for k in 0..nm {
+            push(
+                format!("{n}.flex.eta_dot0[{}]", k + 1),
+                ParamKey::FlexEtaDot0(b, k),
+                "1/s",
+                format!("Initial modal rate {} of {n}", k + 1),
+            );
+        }
+        for k in 0..nm {
+            push(
+                format!("{n}.flex.damping_ratio[{}]", k + 1),
+                ParamKey::FlexDampingRatio(b, k),
+                "1",
+                format!("Damping ratio of mode {} of {n}", k + 1),
+            );
+        }
+        if f.beam.is_some() {
+            for (k, (name, unit, what)) in BEAM_PROPERTIES.iter().enumerate() {
+                push(
+                    format!("{n}.flex.beam.{name}"),
+                    ParamKey::BeamProperty(b, k),
+                    unit,
+                    format!("{what} of the beam of {n} (the modes are regenerated)"),
+                );
+            }
         }
     }
     for (d, dev) in spec.vscmgs.iter().enumerate() {
@@ -642,6 +766,74 @@ mod tests {
         let p = parameters(&spec);
         let p = p.iter().find(|p| p.name == "solver.formulation").unwrap();
         assert_eq!(p.key, key);
+    }
+
+    /// Flexible-body parameters: every one round-trips; a single damping
+    /// ratio is expanded to one per mode when one mode's is set; a beam
+    /// property regenerates the modes (bending frequency ∝ √EI); `eta0`
+    /// becomes the initial state.
+    #[test]
+    fn flexible_body_parameters_round_trip_and_rebuild_the_modes() {
+        let path = crate::examples::example_model_files()
+            .into_iter()
+            .find(|p| p.ends_with("bus_4vscmg_flex_arrays.toml"))
+            .unwrap();
+        let model = Model::from_file(&path).unwrap();
+        let mut spec = model.spec.clone();
+        let ps = parameters(&spec);
+        let flex: Vec<_> = ps.iter().filter(|p| p.name.contains(".flex.")).collect();
+        // Two arrays × (4 eta0 + 4 eta_dot0 + 4 damping ratios + 7 beam properties).
+        assert_eq!(flex.len(), 2 * (3 * 4 + 7));
+        for p in &flex {
+            let v = p.key.get(&spec);
+            p.key.set(&mut spec, v * 1.25 + 0.5);
+            assert_eq!(p.key.get(&spec), v * 1.25 + 0.5, "{}", p.name);
+            p.key.set(&mut spec, v);
+        }
+        let b = spec
+            .bodies
+            .iter()
+            .position(|b| b.name == "array_left")
+            .unwrap();
+        spec.bodies[b].flex.as_mut().unwrap().damping_ratio = Some(vec![0.01]);
+        ParamKey::FlexDampingRatio(b, 1).set(&mut spec, 0.02);
+        assert_eq!(
+            spec.bodies[b]
+                .flex
+                .as_ref()
+                .unwrap()
+                .damping_ratio
+                .as_deref(),
+            Some(&[0.01, 0.02, 0.01, 0.01][..])
+        );
+        let k_ei = BEAM_PROPERTIES
+            .iter()
+            .position(|(n, ..)| *n == "EI_y")
+            .unwrap();
+        let k_ez = BEAM_PROPERTIES
+            .iter()
+            .position(|(n, ..)| *n == "EI_z")
+            .unwrap();
+        for k in [k_ei, k_ez] {
+            let ei = ParamKey::BeamProperty(b, k).get(&spec);
+            ParamKey::BeamProperty(b, k).set(&mut spec, 4.0 * ei);
+        }
+        ParamKey::FlexEta0(b, 2).set(&mut spec, 0.03);
+        let m2 = Model::from_spec(&spec).unwrap();
+        let j = m2
+            .bodies
+            .iter()
+            .position(|x| x.name == "array_left")
+            .unwrap();
+        let (f1, f2) = (
+            model.bodies[j].flex.as_ref().unwrap(),
+            m2.bodies[j].flex.as_ref().unwrap(),
+        );
+        // All bending stiffnesses ×4: the first (bending) frequency ×2, to
+        // the eigensolver's round-off (bound 1e-9).
+        assert!((f2.omega[0] / f1.omega[0] - 2.0).abs() < 1e-9);
+        let x = crate::dynamics::State::initial(&m2).x;
+        assert_eq!(x[f2.q_offset + 2], 0.03);
     }
 
     #[test]

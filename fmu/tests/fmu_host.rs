@@ -284,6 +284,51 @@ fn parameters_set_before_initialization_take_effect_and_match_the_cli() {
     assert_eq!(bits(&rows), bits(&expected));
 }
 
+/// Flexible-body parameters through the FMU: a beam's stiffness (the modes
+/// are regenerated at fmi2ExitInitializationMode), an initial modal
+/// coordinate and a damping ratio; the run equals the CLI's on the edited
+/// model bit for bit.
+#[test]
+fn flexible_body_parameters_regenerate_the_modes_and_match_the_cli() {
+    let p = models()
+        .into_iter()
+        .find(|p| p.ends_with("bus_4vscmg_flex_arrays.toml"))
+        .unwrap();
+    let model = shortened(&p, T_END);
+    let u = package(&model);
+    let api = u.load();
+    let inst = Inst::new(&api, &u, "flex-params");
+    let names = [
+        "array_left.flex.beam.EI_y",
+        "array_left.flex.eta0[1]",
+        "array_right.flex.damping_ratio[2]",
+    ];
+    let values = [3000.0, 0.02, 0.01];
+    let vrs: Vec<u32> = names.iter().map(|n| vr_of(&model, n)).collect();
+    let mut spec = model.spec.clone();
+    for (n, v) in names.iter().zip(values) {
+        let key = gyroflex::parameters::parameters(&spec)
+            .into_iter()
+            .find(|p| p.name == *n)
+            .unwrap()
+            .key;
+        key.set(&mut spec, v);
+    }
+    let edited = Model::from_spec(&spec).unwrap();
+    let (_, expected) = parse_csv(&run(edited, &RunOptions::default()).unwrap());
+    let (_, unedited) = parse_csv(&run(model.clone(), &RunOptions::default()).unwrap());
+    assert_ne!(bits(&expected), bits(&unedited));
+    unsafe {
+        assert_eq!((api.SetupExperiment)(inst.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!((api.EnterInitializationMode)(inst.c), fmi2OK);
+        assert_eq!(inst.set(&vrs, &values), fmi2OK);
+        assert_eq!((api.ExitInitializationMode)(inst.c), fmi2OK);
+    }
+    assert_eq!(inst.get(&vrs), values.to_vec());
+    let rows = run_rows(&inst, &model, model.simulation.t_end);
+    assert_eq!(bits(&rows), bits(&expected));
+}
+
 #[test]
 fn invalid_parameters_are_reported_at_exit_initialization_mode() {
     let model = bus();
