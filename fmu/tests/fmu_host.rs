@@ -251,6 +251,20 @@ fn fmu_state_saved_before_a_parameter_change_restores_the_old_parameters() {
     }
 }
 
+/// `model` with the named parameters set as the FMU would set them.
+fn with_parameters(model: &Model, names: &[&str], values: &[f64]) -> Model {
+    let mut spec = model.spec.clone();
+    for (n, v) in names.iter().zip(values) {
+        let key = gyroflex::parameters::parameters(&spec)
+            .into_iter()
+            .find(|p| p.name == *n)
+            .unwrap()
+            .key;
+        key.set(&mut spec, *v);
+    }
+    Model::from_spec(&spec).unwrap()
+}
+
 #[test]
 fn parameters_set_before_initialization_take_effect_and_match_the_cli() {
     let model = bus();
@@ -260,16 +274,7 @@ fn parameters_set_before_initialization_take_effect_and_match_the_cli() {
     let names = ["cmg1.Omega0", "bus.joint.u0[4]", "cmg2.I_Ws", "bus.mass"];
     let values = [450.0, 0.02, 0.06, 480.0];
     let vrs: Vec<u32> = names.iter().map(|n| vr_of(&model, n)).collect();
-    let mut spec = model.spec.clone();
-    for (n, v) in names.iter().zip(values) {
-        let key = gyroflex::parameters::parameters(&spec)
-            .into_iter()
-            .find(|p| p.name == *n)
-            .unwrap()
-            .key;
-        key.set(&mut spec, v);
-    }
-    let edited = Model::from_spec(&spec).unwrap();
+    let edited = with_parameters(&model, &names, &values);
     let (_, expected) = parse_csv(&run(edited.clone(), &RunOptions::default()).unwrap());
     unsafe {
         // Set in instantiated and in initialization mode.
@@ -305,16 +310,7 @@ fn flexible_body_parameters_regenerate_the_modes_and_match_the_cli() {
     ];
     let values = [3000.0, 0.02, 0.01];
     let vrs: Vec<u32> = names.iter().map(|n| vr_of(&model, n)).collect();
-    let mut spec = model.spec.clone();
-    for (n, v) in names.iter().zip(values) {
-        let key = gyroflex::parameters::parameters(&spec)
-            .into_iter()
-            .find(|p| p.name == *n)
-            .unwrap()
-            .key;
-        key.set(&mut spec, v);
-    }
-    let edited = Model::from_spec(&spec).unwrap();
+    let edited = with_parameters(&model, &names, &values);
     let (_, expected) = parse_csv(&run(edited, &RunOptions::default()).unwrap());
     let (_, unedited) = parse_csv(&run(model.clone(), &RunOptions::default()).unwrap());
     assert_ne!(bits(&expected), bits(&unedited));
