@@ -631,3 +631,88 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
         status_unavailable(s, "fmi2GetStringStatus")
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Mutex;
+
+    static LOG: Mutex<Vec<(fmi2Status, String)>> = Mutex::new(Vec::new());
+
+    /// A logger that records status and message. On x86_64 SysV a variadic
+    /// call passes the first variadic pointer in the next integer register,
+    /// so a six-argument function receives the `"%s"` argument as `msg` (as
+    /// in `fmu/tests/common`).
+    unsafe extern "C" fn record(
+        _env: fmi2ComponentEnvironment,
+        _name: fmi2String,
+        status: fmi2Status,
+        _category: fmi2String,
+        _format: fmi2String,
+        msg: *const c_char,
+    ) {
+        LOG.lock()
+            .unwrap()
+            .push((status, CStr::from_ptr(msg).to_string_lossy().into_owned()));
+    }
+
+    /// A panic inside an entry point is caught: the call returns
+    /// `fmi2Fatal`, the logger gets the panic's message, the instance's
+    /// state becomes fatal and every later call but fmi2FreeInstance is an
+    /// error instead of undefined behaviour.
+    #[test]
+    fn a_panic_becomes_fmi2fatal_with_a_log_line_and_poisons_the_instance() {
+        let model = gyroflex::examples::builtin().unwrap();
+        type Six = unsafe extern "C" fn(
+            fmi2ComponentEnvironment,
+            fmi2String,
+            fmi2Status,
+            fmi2String,
+            fmi2String,
+            *const c_char,
+        );
+        let logger = Logger {
+            // SAFETY: see `record`.
+            logger: Some(unsafe {
+                std::mem::transmute::<
+                    Six,
+                    unsafe extern "C" fn(
+                        fmi2ComponentEnvironment,
+                        fmi2String,
+                        fmi2Status,
+                        fmi2String,
+                        fmi2String,
+                        ...
+                    ),
+                >(record)
+            }),
+            env: std::ptr::null_mut(),
+        };
+        let inst = Box::new(Instance::from_model(
+            "panicky",
+            "guid".into(),
+            model,
+            logger,
+            true,
+        ));
+        let c = Box::into_raw(inst) as fmi2Component;
+        unsafe {
+            let prev = std::panic::take_hook();
+            std::panic::set_hook(Box::new(|_| {}));
+            let s = with(c, Func::DoStep, |_| panic!("injected failure"));
+            std::panic::set_hook(prev);
+            assert_eq!(s, fmi2Fatal);
+            let log = LOG.lock().unwrap().clone();
+            assert!(
+                log.iter().any(|(st, m)| *st == fmi2Fatal
+                    && m.contains("injected failure")
+                    && m.contains("fmi2DoStep")),
+                "{log:?}"
+            );
+            assert_eq!((*(c as *mut Instance)).state, State::Fatal);
+            let s = with(c, Func::Terminate, |i| i.terminate());
+            assert_ne!(s, fmi2OK);
+            drop(Box::from_raw(c as *mut Instance));
+        }
+    }
+}
