@@ -2,7 +2,7 @@
 //! them as FMI 2.0 co-simulation FMUs.
 
 use clap::{Parser, Subcommand};
-use gyroflex::cli::{build, check, load_model, matrices, modes, simulate};
+use gyroflex::cli::{build, check, invariants, load_model, matrices, modes, simulate};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -57,6 +57,17 @@ enum Command {
         #[arg(long)]
         state: Option<PathBuf>,
         /// Output file; the format follows the extension (.json, .npz, .mat).
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Write the modal invariants (SID form) of a beam or nodal body as a
+    /// JSON file for `flex.sid_file`.
+    Invariants {
+        model: PathBuf,
+        /// The flexible body.
+        #[arg(long)]
+        body: String,
+        /// The JSON file to write.
         #[arg(short, long)]
         output: PathBuf,
     },
@@ -127,6 +138,14 @@ fn run(cli: Cli) -> Result<(), String> {
         } => {
             let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
             eprintln!("{}", matrices::run(&m, state.as_deref(), &output)?);
+            Ok(())
+        }
+        Command::Invariants {
+            model,
+            body,
+            output,
+        } => {
+            eprintln!("{}", invariants::run(&model, &body, &output)?);
             Ok(())
         }
         Command::Modes {

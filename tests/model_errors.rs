@@ -557,6 +557,25 @@ fn json_translation_of_each_toml_model_builds_the_same_model() {
         let v: toml::Value = toml::from_str(&text).unwrap();
         let json = serde_json::to_string_pretty(&v).unwrap();
         let jp = write(&dir, "m.json", &json);
+        // Data files the model references relative to itself go along.
+        for b in v
+            .get("body")
+            .and_then(|b| b.as_array())
+            .into_iter()
+            .flatten()
+        {
+            for key in ["nodal_file", "sid_file"] {
+                if let Some(rel) = b
+                    .get("flex")
+                    .and_then(|f| f.get(key))
+                    .and_then(|r| r.as_str())
+                {
+                    let to = dir.path().join(rel);
+                    std::fs::create_dir_all(to.parent().unwrap()).unwrap();
+                    std::fs::copy(p.parent().unwrap().join(rel), to).unwrap();
+                }
+            }
+        }
         let a = Model::from_file(&p).unwrap();
         let b = Model::from_file(&jp).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         let shape = |m: &Model| (m.bodies.len(), m.nq, m.nu, m.devices.len());

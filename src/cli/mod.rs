@@ -2,6 +2,7 @@
 
 pub mod build;
 pub mod check;
+pub mod invariants;
 pub mod matrices;
 pub mod modes;
 pub mod simulate;

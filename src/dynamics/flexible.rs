@@ -1,8 +1,12 @@
 //! The flexible-body terms of the mass matrix and generalized forces
 //! (docs/derivation.md §10): the particles that carry the body's mass, the
-//! rotary inertia through its invariants, modal stiffness and damping.
+//! rotary inertia through its invariants, modal stiffness and damping; or,
+//! for a body given by precomputed modal invariants (SID form), the same
+//! sums from the invariants (§11).
 
 use super::workspace::Workspace;
+use crate::flex::body::FlexBody;
+use crate::flex::invariants::ModalInvariants;
 use crate::model::Model;
 use nalgebra::{Matrix3, Vector3};
 
@@ -15,6 +19,11 @@ pub fn add_flexible_terms(model: &Model, ws: &mut Workspace, x: &[f64], j: usize
     let nz = ws.mz.nrows();
     let body = &model.bodies[j];
     let Some(f) = body.flex.as_ref() else { return };
+    if let Some(inv) = &f.invariants {
+        add_invariant_terms(model, ws, x, j, inv);
+        add_modal_springs(f, ws, x);
+        return;
+    }
     let nm = f.n_modes;
     let fu = f.u_offset;
     let eta = &x[f.q_offset..f.q_offset + nm];
@@ -133,11 +142,116 @@ pub fn add_flexible_terms(model: &Model, ws: &mut Workspace, x: &[f64], j: usize
             ws.qz[fu + m] -= f.rot_psi[m].dot(&al_b);
         }
     }
+    add_modal_springs(f, ws, x);
+}
+
+/// `−K η − D η̇` on the modal rows (eq. (10.8)).
+fn add_modal_springs(f: &FlexBody, ws: &mut Workspace, x: &[f64]) {
+    let (nm, fu, nq) = (f.n_modes, f.u_offset, ws.layout.nq);
+    let eta = &x[f.q_offset..f.q_offset + nm];
+    let eta_d = &x[nq + fu..nq + fu + nm];
     for m in 0..nm {
         let mut s = 0.0;
         for n in 0..nm {
             s += f.stiffness[(m, n)] * eta[n] + f.damping[(m, n)] * eta_d[n];
         }
         ws.qz[fu + m] -= s;
+    }
+}
+
+/// Adds body `j`'s inertia terms from its modal invariants (SID form) to the
+/// upper triangle of `ws.mz` and to `ws.qz`: the sums of eq. (10.7) and
+/// (10.4) written with the invariants, eq. (11.3)–(11.7), so that they equal
+/// the particle sums to round-off. Cost O(n_m²) per body plus O(|S|²).
+fn add_invariant_terms(
+    model: &Model,
+    ws: &mut Workspace,
+    x: &[f64],
+    j: usize,
+    inv: &ModalInvariants,
+) {
+    let l = ws.layout;
+    let nu = l.nu;
+    let nz = ws.mz.nrows();
+    let body = &model.bodies[j];
+    let f = body.flex.as_ref().expect("a flexible body");
+    let nm = f.n_modes;
+    let fu = f.u_offset;
+    let eta = &x[f.q_offset..f.q_offset + nm];
+    let eta_d = &x[l.nq + fu..l.nq + fu + nm];
+    let bk = ws.bodies[j];
+    let c = bk.C_N_B;
+    let ct = c.transpose();
+    let base = j * nu;
+    // Body-axis rates and bias accelerations of the frame, and gravity.
+    let w_b = ct * bk.omega_BN_N;
+    let al_b = ct * bk.alpha_bias_B_N;
+    let g_a_b = ct * (model.gravity - bk.a_bias_B_N);
+    // s, ṡ, J, N = Σ mρρ̇ᵀ, h_el (eq. (11.3), (11.6)).
+    let d = inv.deformed(eta, eta_d);
+    // F = Σ f_k, T = Σ ρ_k × f_k with f_k = m_k (g − a_k^b) (eq. (11.9)):
+    //   F = m(g − a) − α × s − ω × (ω × s) − 2 ω × ṡ,
+    //   T = s × (g − a) − J α − ω × (J ω) − 2 (tr N 1 − Nᵀ) ω − ω × Σ IΨ η̇
+    // (the rotary inertia's −I α − ω × I ω is inside J).
+    let f_b = g_a_b * inv.mass
+        - al_b.cross(&d.s)
+        - w_b.cross(&w_b.cross(&d.s))
+        - w_b.cross(&d.s_dot) * 2.0;
+    let mut rot_h = Vector3::zeros();
+    for m in 0..nm {
+        rot_h += inv.rotary_shape[m] * eta_d[m];
+    }
+    let t_b = d.s.cross(&g_a_b)
+        - d.j * al_b
+        - w_b.cross(&(d.j * w_b))
+        - (Matrix3::identity() * d.n.trace() - d.n.transpose()) * w_b * 2.0
+        - w_b.cross(&rot_h);
+    let (fsum, tsum) = (c * f_b, c * t_b);
+    let s1 = c * d.s;
+    let jm = c * d.j * ct;
+    let w2 = w_b.norm_squared();
+    for m in 0..nm {
+        // A_m, B_m(η) in N (eq. (11.4)); modal force (eq. (11.10)):
+        //   A_m·(g − a) − α·B_m − (ωᵀ R_m ω − |ω|² tr R_m) − 2 ω·Σ_n η̇_n X_nm.
+        let b_m = inv.moment(eta, m);
+        let r_m = inv.shape_position(eta, m);
+        let mut cor = Vector3::zeros();
+        for n in 0..nm {
+            cor += inv.cross[n * nm + m] * eta_d[n];
+        }
+        ws.modal_a[m] = c * inv.shape[m];
+        ws.modal_b[m] = c * b_m;
+        ws.modal_q[m] = inv.shape[m].dot(&g_a_b)
+            - al_b.dot(&b_m)
+            - (w_b.dot(&(r_m * w_b)) - w2 * r_m.trace())
+            - 2.0 * w_b.dot(&cor);
+    }
+    let mz = ws.mz.as_mut_slice();
+    for &b in &body.support {
+        ws.col[b] = jm * ws.w[base + b];
+        ws.col2[b] = ws.w[base + b].cross(&s1);
+    }
+    let msum = inv.mass;
+    for (ia, &a) in body.support.iter().enumerate() {
+        let (va, wa) = (ws.v[base + a], ws.w[base + a]);
+        let wxs_a = ws.col2[a];
+        let col_a = &mut mz[a * nz..a * nz + nz];
+        for &b in &body.support[..=ia] {
+            let vb = ws.v[base + b];
+            col_a[b] +=
+                msum * va.dot(&vb) + va.dot(&ws.col2[b]) + vb.dot(&wxs_a) + wa.dot(&ws.col[b]);
+        }
+        ws.qz[a] += va.dot(&fsum) + wa.dot(&tsum);
+    }
+    for m in 0..nm {
+        let col = &mut mz[(fu + m) * nz..(fu + m) * nz + nz];
+        for &a in &body.support {
+            col[a] += ws.v[base + a].dot(&ws.modal_a[m]) + ws.w[base + a].dot(&ws.modal_b[m]);
+        }
+        // Modal mass tr Q_mn + (ΨᵀIΨ)_mn (eq. (11.5)).
+        for n in 0..=m {
+            col[fu + n] += f.modal_mass[(n, m)];
+        }
+        ws.qz[fu + m] += ws.modal_q[m];
     }
 }

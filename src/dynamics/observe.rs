@@ -28,6 +28,15 @@ impl SystemQuantities {
     }
 }
 
+/// Modal coordinates and rates of a flexible body in `x`.
+fn modal<'a>(f: &crate::flex::body::FlexBody, x: &'a [f64], nq: usize) -> (&'a [f64], &'a [f64]) {
+    let nm = f.n_modes;
+    (
+        &x[f.q_offset..f.q_offset + nm],
+        &x[nq + f.u_offset..nq + f.u_offset + nm],
+    )
+}
+
 /// Requires `ws` to hold the kinematics of state `x`.
 pub fn system_quantities(model: &Model, ws: &Workspace, x: &[f64]) -> SystemQuantities {
     let l = ws.layout;
@@ -61,6 +70,24 @@ pub fn system_quantities(model: &Model, ws: &Workspace, x: &[f64]) -> SystemQuan
         first += r * m;
         p += v * m;
     });
+    // SID bodies from their invariants (eq. (11.11)): Σ m = m,
+    // Σ m r = m r_B + C s, Σ m v = m v_B + ω × C s + C ṡ.
+    for (j, b) in model.bodies.iter().enumerate() {
+        let Some((fb, inv)) = b
+            .flex
+            .as_ref()
+            .and_then(|f| Some((f, f.invariants.as_ref()?)))
+        else {
+            continue;
+        };
+        let bk = &ws.bodies[j];
+        let (eta, eta_d) = modal(fb, x, l.nq);
+        let d = inv.deformed(eta, eta_d);
+        let s_n = bk.C_N_B * d.s;
+        mass += inv.mass;
+        first += bk.r_BN_N * inv.mass + s_n;
+        p += bk.v_BN_N * inv.mass + bk.omega_BN_N.cross(&s_n) + bk.C_N_B * d.s_dot;
+    }
     let r_c = first / mass;
     let v_c = p / mass;
     let mut h = Vector3::zeros();
@@ -72,6 +99,43 @@ pub fn system_quantities(model: &Model, ws: &Workspace, x: &[f64]) -> SystemQuan
         t += 0.5 * m * vel.norm_squared();
         v -= m * g.dot(&r);
     });
+    // SID bodies (eq. (11.11)), with d = r_B − r_c, e = v_B − v_c, body axes
+    // for the invariants:
+    //   H += m d × e + d × (ω × s + ṡ) + s × e + C (J ω + h_el),
+    //   T += ½ (m |v_B|² + 2 v_B·(ω × s + ṡ) + ωᵀ J ω + 2 ω·h_el + η̇ᵀ M η̇),
+    //   V −= g·(m r_B + s).
+    for (j, b) in model.bodies.iter().enumerate() {
+        let Some((fb, inv)) = b
+            .flex
+            .as_ref()
+            .and_then(|f| Some((f, f.invariants.as_ref()?)))
+        else {
+            continue;
+        };
+        let bk = &ws.bodies[j];
+        let (eta, eta_d) = modal(fb, x, l.nq);
+        let dd = inv.deformed(eta, eta_d);
+        let c = bk.C_N_B;
+        let (s_n, sd_n) = (c * dd.s, c * dd.s_dot);
+        let w_b = c.transpose() * bk.omega_BN_N;
+        let rel_v = bk.omega_BN_N.cross(&s_n) + sd_n;
+        let d = bk.r_BN_N - r_c;
+        let e = bk.v_BN_N - v_c;
+        h += d.cross(&e) * inv.mass + d.cross(&rel_v) + s_n.cross(&e) + c * (dd.j * w_b + dd.h_el);
+        let mut tm = 0.0;
+        for m in 0..fb.n_modes {
+            for n in 0..fb.n_modes {
+                tm += eta_d[m] * fb.modal_mass[(m, n)] * eta_d[n];
+            }
+        }
+        t += 0.5
+            * (inv.mass * bk.v_BN_N.norm_squared()
+                + 2.0 * bk.v_BN_N.dot(&rel_v)
+                + w_b.dot(&(dd.j * w_b))
+                + 2.0 * w_b.dot(&dd.h_el)
+                + tm);
+        v -= g.dot(&(bk.r_BN_N * inv.mass + s_n));
+    }
     for (j, b) in model.bodies.iter().enumerate() {
         let bk = &ws.bodies[j];
         let iw = bk.I_C_N * bk.omega_BN_N;
@@ -89,7 +153,8 @@ pub fn system_quantities(model: &Model, ws: &Workspace, x: &[f64]) -> SystemQuan
             let nm = fb.n_modes;
             let eta = &x[fb.q_offset..fb.q_offset + nm];
             let eta_d = &x[l.nq + fb.u_offset..l.nq + fb.u_offset + nm];
-            // Rotary inertia, body frame: h = I ω + Σ (IΨ)_m η̇_m, eq. (10.4).
+            // Rotary inertia, body frame: h = I ω + Σ (IΨ)_m η̇_m, eq. (10.4)
+            // (zero for a SID body, whose invariants carry it).
             let w_b = bk.C_N_B.transpose() * bk.omega_BN_N;
             let mut hr = fb.rot_inertia * w_b;
             let mut t2 = w_b.dot(&(fb.rot_inertia * w_b));

@@ -8,8 +8,12 @@
 //! are conserved to round-off; a body given as a beam is sampled at the
 //! Gauss points of its elements, which reproduces the finite-element
 //! consistent mass matrix exactly (eq. (10.6)).
+//!
+//! A body given by precomputed modal invariants (SID form, §11) has no
+//! particles: its mass integrals are in [`FlexBody::invariants`].
 
 use super::beam::{beam_fe, clamped_modes, BeamFe, BeamModes, BeamSpec};
+use super::invariants::ModalInvariants;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// A mass point of a flexible body.
@@ -62,10 +66,15 @@ pub struct FlexBody {
     pub q_offset: usize,
     pub u_offset: usize,
     /// Rotary invariants (eq. (10.4)): `Σ I_k`, `Σ I_k Ψ_k` (per mode),
-    /// `Σ Ψ_kᵀ I_k Ψ_k`.
+    /// `Σ Ψ_kᵀ I_k Ψ_k` of the particles (zero for a SID body, whose
+    /// `invariants` carry its rotary inertia).
     pub rot_inertia: Matrix3<f64>,
     pub rot_psi: Vec<Vector3<f64>>,
     pub rot_psi_psi: DMatrix<f64>,
+    /// Precomputed modal invariants (SID form, eq. (11.1)–(11.2)): `Some`
+    /// for a body given that way (then `particles` is empty), `None` for
+    /// beam and nodal bodies.
+    pub invariants: Option<ModalInvariants>,
 }
 
 impl FlexBody {
@@ -73,9 +82,17 @@ impl FlexBody {
         self.nodes.iter().position(|n| n.name == name)
     }
 
-    /// Fills the modal mass and rotary invariants from the particles.
+    /// Fills the modal mass and rotary invariants from the particles (from
+    /// the invariants, eq. (11.5), for a SID body).
     pub fn finish(&mut self) {
         let nm = self.n_modes;
+        if let Some(inv) = &self.invariants {
+            self.modal_mass = inv.modal_mass();
+            self.rot_inertia = Matrix3::zeros();
+            self.rot_psi = vec![Vector3::zeros(); nm];
+            self.rot_psi_psi = DMatrix::zeros(nm, nm);
+            return;
+        }
         let mut mm = DMatrix::zeros(nm, nm);
         let mut ri = Matrix3::zeros();
         let mut rp = vec![Vector3::zeros(); nm];
@@ -97,9 +114,15 @@ impl FlexBody {
         self.rot_psi_psi = rpp;
     }
 
-    /// Adds a point mass that moves with node `n` (a VSCMG's mass).
+    /// Adds a point mass that moves with node `n` (a VSCMG's mass): a
+    /// particle, or its share of the invariants of a SID body.
     pub fn add_point_mass(&mut self, n: usize, mass: f64) {
         let node = &self.nodes[n];
+        if let Some(inv) = self.invariants.as_mut() {
+            inv.add_point_mass(&node.r_NB_B, &node.phi, mass);
+            self.finish();
+            return;
+        }
         self.particles.push(Particle {
             r_PB_B: node.r_NB_B,
             mass,
@@ -112,7 +135,8 @@ impl FlexBody {
     }
 
     pub fn total_mass(&self) -> f64 {
-        self.particles.iter().map(|p| p.mass).sum()
+        let sid = self.invariants.as_ref().map_or(0.0, |i| i.mass);
+        sid + self.particles.iter().map(|p| p.mass).sum::<f64>()
     }
 
     /// Body-frame offset from the origin, elastic velocity and elastic
@@ -349,6 +373,7 @@ pub fn beam_body(spec: &BeamSpec) -> Result<(FlexBody, BeamFe, BeamModes), Strin
         rot_inertia: Matrix3::zeros(),
         rot_psi: Vec::new(),
         rot_psi_psi: DMatrix::zeros(nm, nm),
+        invariants: None,
     };
     body.finish();
     Ok((body, fe, modes))

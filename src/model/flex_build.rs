@@ -119,6 +119,7 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
         rot_inertia: Matrix3::zeros(),
         rot_psi: Vec::new(),
         rot_psi_psi: DMatrix::zeros(nm, nm),
+        invariants: None,
     };
     body.finish();
     for (m, mode) in n.modes.iter().enumerate() {
@@ -160,6 +161,44 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
     Ok(body)
 }
 
+/// Constrained modes: a node at the inboard hinge point where every shape
+/// vanishes (contract §3). `nodes_path` names the nodes, `modes_path` the
+/// shapes in errors.
+pub fn constrained_modes(
+    body: &FlexBody,
+    r_hinge_B: &Vector3<f64>,
+    nodes_path: &str,
+    modes_path: &str,
+) -> Result<(), ModelError> {
+    let scale = body
+        .nodes
+        .iter()
+        .flat_map(|n| n.phi.iter().chain(&n.psi))
+        .map(|v| v.norm())
+        .fold(0.0, f64::max);
+    let at = body
+        .nodes
+        .iter()
+        .position(|n| (n.r_NB_B - r_hinge_B).norm() <= 1e-9 * (1.0 + r_hinge_B.norm()));
+    match at {
+        None => Err(err(nodes_path, format!(
+            "expected a node at the inboard hinge point [{}, {}, {}] (where the modes vanish), found none",
+            r_hinge_B.x, r_hinge_B.y, r_hinge_B.z
+        ))),
+        Some(k) => {
+            let n = &body.nodes[k];
+            let worst = n.phi.iter().chain(&n.psi).map(|v| v.norm()).fold(0.0, f64::max);
+            if worst > CLAMP_TOL * scale {
+                return Err(err(modes_path, format!(
+                    "expected mode shapes that vanish at the inboard hinge node \"{}\" (constrained modes), found |shape| = {worst:e} there",
+                    n.name
+                )));
+            }
+            Ok(())
+        }
+    }
+}
+
 /// Builds and validates the flexible data of the body at `path`, whose
 /// inboard hinge node is at `r_hinge_B`.
 pub fn build_flex(
@@ -168,14 +207,22 @@ pub fn build_flex(
     r_hinge_B: &Vector3<f64>,
 ) -> Result<FlexBody, ModelError> {
     let fp = format!("{path}.flex");
-    let sources = [f.beam.is_some(), f.nodal.is_some(), f.nodal_file.is_some()]
-        .iter()
-        .filter(|x| **x)
-        .count();
+    let sources = [
+        f.beam.is_some(),
+        f.nodal.is_some(),
+        f.nodal_file.is_some(),
+        f.sid.is_some(),
+        f.sid_file.is_some(),
+    ]
+    .iter()
+    .filter(|x| **x)
+    .count();
     if sources != 1 {
         return Err(err(
             &fp,
-            format!("expected exactly one of beam, nodal, nodal_file, found {sources}"),
+            format!(
+                "expected exactly one of beam, nodal, nodal_file, sid, sid_file, found {sources}"
+            ),
         ));
     }
     let mut body = if let Some(b) = &f.beam {
@@ -234,37 +281,25 @@ pub fn build_flex(
         body
     } else if let Some(n) = &f.nodal {
         let body = nodal_body(&format!("{fp}.nodal"), n)?;
-        // Constrained modes: a node at the inboard hinge point where every
-        // shape vanishes (contract §3).
-        let scale = body
-            .nodes
-            .iter()
-            .flat_map(|n| n.phi.iter().chain(&n.psi))
-            .map(|v| v.norm())
-            .fold(0.0, f64::max);
-        let at = body
-            .nodes
-            .iter()
-            .position(|n| (n.r_NB_B - r_hinge_B).norm() <= 1e-9 * (1.0 + r_hinge_B.norm()));
-        match at {
-            None => {
-                return Err(err(format!("{fp}.nodal.nodes"), format!(
-                    "expected a node at the inboard hinge point [{}, {}, {}] (where the modes vanish), found none",
-                    r_hinge_B.x, r_hinge_B.y, r_hinge_B.z
-                )))
-            }
-            Some(k) => {
-                let n = &body.nodes[k];
-                let worst = n.phi.iter().chain(&n.psi).map(|v| v.norm()).fold(0.0, f64::max);
-                if worst > CLAMP_TOL * scale {
-                    return Err(err(format!("{fp}.nodal.modes"), format!(
-                        "expected mode shapes that vanish at the inboard hinge node \"{}\" (constrained modes), found |shape| = {worst:e} there",
-                        n.name
-                    )));
-                }
-            }
-        }
+        constrained_modes(
+            &body,
+            r_hinge_B,
+            &format!("{fp}.nodal.nodes"),
+            &format!("{fp}.nodal.modes"),
+        )?;
         body
+    } else if let Some(s) = &f.sid {
+        let sp = format!("{fp}.sid");
+        let body = super::sid::sid_body(&sp, s)?;
+        constrained_modes(
+            &body,
+            r_hinge_B,
+            &format!("{sp}.nodes"),
+            &format!("{sp}.nodes"),
+        )?;
+        body
+    } else if f.sid_file.is_some() {
+        return Err(err(format!("{fp}.sid_file"), "expected the file's data inlined by the loader, found a bare reference (read the model with Model::from_file)"));
     } else {
         return Err(err(format!("{fp}.nodal_file"), "expected the file's data inlined by the loader, found a bare reference (read the model with Model::from_file)"));
     };
@@ -319,8 +354,15 @@ pub fn build_flex(
         body.sensors.push(idx);
     }
     // Geometric stiffening through the beam's foreshortening (eq. (10.9)):
-    // on by default for beams; nodal data carry no foreshortening data.
+    // on by default for beams; nodal data and SID invariants carry no
+    // foreshortening data.
     body.geometric_stiffening = match (f.geometric_stiffening, f.beam.is_some()) {
+        (Some(true), false) if body.invariants.is_some() => {
+            return Err(err(
+                format!("{fp}.geometric_stiffening"),
+                "expected false for SID invariants (they carry no foreshortening data, so the body is linear), found true",
+            ))
+        }
         (Some(true), false) => {
             return Err(err(
                 format!("{fp}.geometric_stiffening"),

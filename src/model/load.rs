@@ -290,8 +290,19 @@ fn rewrite(raw: &RawError, format: Format, text: &str) -> (String, String) {
     )
 }
 
-/// Reads and parses a model file.
+/// Reads and parses a model file, with the data files it references
+/// (`flex.nodal_file`, `flex.sid_file`, relative to it) read and inlined,
+/// so that the specification is self-contained.
 pub fn read_file(path: &Path) -> Result<ModelFile, ModelError> {
+    let file = path.display().to_string();
+    let mut spec = read_file_only(path)?;
+    super::inline_nodal_files(&mut spec, path).map_err(|e| e.in_file(&file))?;
+    super::inline_sid_files(&mut spec, path).map_err(|e| e.in_file(&file))?;
+    Ok(spec)
+}
+
+/// Reads and parses a model file alone (references to data files kept).
+pub fn read_file_only(path: &Path) -> Result<ModelFile, ModelError> {
     let file = path.display().to_string();
     let format = Format::from_path(path).ok_or_else(|| {
         let found = match path.extension() {

@@ -6,6 +6,7 @@ pub mod error;
 pub mod flex_build;
 pub mod load;
 pub mod schema;
+pub mod sid;
 
 pub use build::{Body, Channel, Device, Joint, Model};
 pub use error::ModelError;
@@ -16,9 +17,9 @@ use std::path::Path;
 impl Model {
     /// Reads, validates and builds a model file (`.toml` or `.json`).
     pub fn from_file(path: &Path) -> Result<Model, ModelError> {
-        let mut spec = load::read_file(path)?;
+        // The data files (`nodal_file`, `sid_file`) are inlined by `read_file`.
+        let spec = load::read_file(path)?;
         let file = path.display().to_string();
-        inline_nodal_files(&mut spec, path).map_err(|e| e.in_file(&file))?;
         Model::from_spec(&spec).map_err(|e| e.in_file(&file))
     }
 
@@ -65,6 +66,53 @@ pub fn inline_nodal_files(spec: &mut ModelFile, model_path: &Path) -> Result<(),
             )
         })?;
         f.nodal = Some(nodal);
+    }
+    Ok(())
+}
+
+/// Reads every `flex.sid_file` (relative to the model file) into
+/// `flex.sid`, as [`inline_nodal_files`] does for nodal data. The data are
+/// validated here, so that an error names the SID file and the field in it:
+/// `body[1].flex.sid_file: in "data/array.json" at inertia: expected …`.
+pub fn inline_sid_files(spec: &mut ModelFile, model_path: &Path) -> Result<(), ModelError> {
+    let dir = model_path.parent().unwrap_or(Path::new("."));
+    for (i, b) in spec.bodies.iter_mut().enumerate() {
+        let hinge = nalgebra::Vector3::from(b.joint.child_frame.position);
+        let Some(f) = b.flex.as_mut() else { continue };
+        let Some(rel) = f.sid_file.take() else {
+            continue;
+        };
+        let fp = format!("body[{i}].flex.sid_file");
+        if f.sid.is_some() {
+            return Err(ModelError::new(
+                fp,
+                "expected either sid or sid_file, found both",
+            ));
+        }
+        let full = dir.join(&rel);
+        let text = std::fs::read_to_string(&full).map_err(|e| {
+            ModelError::new(
+                &fp,
+                format!(
+                    "expected a readable JSON file, found \"{}\": {e}",
+                    full.display()
+                ),
+            )
+        })?;
+        let mut de = serde_json::Deserializer::from_str(&text);
+        let in_file = |at: &str, msg: &str| {
+            let at = if at.is_empty() { "(root)" } else { at };
+            ModelError::new(&fp, format!("in \"{}\" at {at}: {msg}", full.display()))
+        };
+        let sid: schema::SidSpec = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let at = e.path().to_string();
+            in_file(&at, &e.into_inner().to_string())
+        })?;
+        let body = sid::sid_body("", &sid)
+            .map_err(|e| in_file(e.path.trim_start_matches('.'), &e.message))?;
+        flex_build::constrained_modes(&body, &hinge, "nodes", "nodes")
+            .map_err(|e| in_file(&e.path, &e.message))?;
+        f.sid = Some(sid);
     }
     Ok(())
 }

@@ -180,6 +180,13 @@ pub struct FlexSpec {
     /// Lumped nodal data in a JSON file, relative to the model file.
     #[serde(default)]
     pub nodal_file: Option<String>,
+    /// Precomputed modal invariants (SID form), inline.
+    #[serde(default)]
+    pub sid: Option<SidSpec>,
+    /// Precomputed modal invariants in a JSON file, relative to the model
+    /// file.
+    #[serde(default)]
+    pub sid_file: Option<String>,
     /// Modal damping ratio: one value for every mode, or one per mode.
     #[serde(default)]
     pub damping_ratio: Option<Vec<f64>>,
@@ -286,6 +293,62 @@ pub struct ModeSpec {
     pub phi: Vec<[f64; 3]>,
     /// Small-rotation shape at every node (default zero).
     #[serde(default)]
+    pub psi: Option<Vec<[f64; 3]>>,
+}
+
+/// Precomputed modal invariants of a flexible body (Standard Input Data
+/// style, docs/model-format.md and docs/derivation.md §11): mass integrals
+/// to second order in the modal coordinates, body axes, about the body
+/// origin, and the attachment nodes.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SidSpec {
+    /// `m = ∫ dm` [kg] (SID `m`).
+    pub mass: f64,
+    /// `∫ p dm` [kg m] (SID `mc0`).
+    pub first_moment: [f64; 3],
+    /// Inertia tensor about the body origin, rotary inertia included,
+    /// `∫ (|p|² 1 − p pᵀ) dm + Σ I_k` (3×3, rows) [kg m^2] (SID `I0`).
+    pub inertia: [[f64; 3]; 3],
+    /// Per mode: `∫ Φ_m dm` (SID `Ct0`).
+    pub shape_integral: Vec<[f64; 3]>,
+    /// Per mode: `∫ p Φ_mᵀ dm` (3×3, rows) (SID `I1`, `Cr0`, `Gr0`).
+    pub position_shape_integral: Vec<[[f64; 3]; 3]>,
+    /// Per pair of modes `[m][n]`: `∫ Φ_m Φ_nᵀ dm` (3×3, rows) (SID `I2`,
+    /// `Ct1`, `Cr1`, `Ge0`; its trace is the modal mass `Me0`).
+    pub shape_product_integral: Vec<Vec<[[f64; 3]; 3]>>,
+    /// `Σ I_k`, the part of `inertia` that is the particles' rotary inertia
+    /// (3×3, rows; default zero). Only the validation uses it: without it
+    /// the mass distribution's `∫ p pᵀ dm` is not known.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotary_inertia: Option<[[f64; 3]; 3]>,
+    /// Per mode: `Σ I_k Ψ_k,m` of the rotary inertias (default zero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotary_shape_integral: Option<Vec<[f64; 3]>>,
+    /// `[m][n]`: `Σ Ψ_k,mᵀ I_k Ψ_k,n` (default zero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotary_shape_product_integral: Option<Vec<Vec<f64>>>,
+    /// Modal stiffness matrix (n×n, symmetric) (SID `Ke0`)...
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modal_stiffness: Option<Vec<Vec<f64>>>,
+    /// ... or natural frequencies [Hz] (`K = diag((2πf)² M_mm)`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frequencies: Option<Vec<f64>>,
+    /// Attachment and sensor nodes (SID `frame`s).
+    pub nodes: Vec<SidNodeSpec>,
+}
+
+/// A node of a SID body: position and the mode shapes there.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SidNodeSpec {
+    pub name: String,
+    /// Undeformed position in the body frame [m].
+    pub position: [f64; 3],
+    /// Translation shape per mode, body frame.
+    pub phi: Vec<[f64; 3]>,
+    /// Small-rotation shape per mode (default zero).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub psi: Option<Vec<[f64; 3]>>,
 }
 

@@ -1,0 +1,492 @@
+//! Precomputed modal invariants (SID form, docs/derivation.md §11):
+//! validation of a [`SidSpec`] into a [`FlexBody`], and the inverse, the
+//! SID file of a beam or nodal body (`gyroflex invariants`).
+
+use super::error::ModelError;
+use super::schema::{SidNodeSpec, SidSpec};
+use crate::flex::body::{FlexBody, FlexNode};
+use crate::flex::invariants::ModalInvariants;
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+fn err(path: impl Into<String>, msg: impl Into<String>) -> ModelError {
+    ModelError::new(path, msg)
+}
+
+fn finite(path: &str, v: &[f64]) -> Result<(), ModelError> {
+    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+        return Err(err(path, format!("expected finite numbers, found {x}")));
+    }
+    Ok(())
+}
+
+fn count(path: &str, what: &str, n: usize, found: usize) -> Result<(), ModelError> {
+    if n != found {
+        return Err(err(
+            path,
+            format!("expected {what} ({n}, one per mode), found {found}"),
+        ));
+    }
+    Ok(())
+}
+
+fn mat3(path: &str, m: &[[f64; 3]; 3]) -> Result<Matrix3<f64>, ModelError> {
+    for r in m {
+        finite(path, r)?;
+    }
+    Ok(Matrix3::from_fn(|i, j| m[i][j]))
+}
+
+/// Relative asymmetry accepted in a matrix that must be symmetric (data
+/// written with ~16 significant digits is symmetric to ~1e-16; 1e-9 leaves
+/// room for data exported in single precision or with fewer digits).
+const SYM_TOL: f64 = 1e-9;
+
+/// Relative size of a negative eigenvalue accepted in a matrix that must
+/// be positive semi-definite (round-off of the data, as `SYM_TOL`).
+const PSD_TOL: f64 = 1e-9;
+
+fn symmetric(path: &str, m: &DMatrix<f64>) -> Result<(), ModelError> {
+    let scale = m.amax();
+    for i in 0..m.nrows() {
+        for j in 0..i {
+            if (m[(i, j)] - m[(j, i)]).abs() > SYM_TOL * scale {
+                return Err(err(
+                    path,
+                    format!(
+                        "expected a symmetric matrix, found [{i}][{j}] = {} but [{j}][{i}] = {}",
+                        m[(i, j)],
+                        m[(j, i)]
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Smallest eigenvalue of the symmetric part of `m`, relative to the largest
+/// magnitude.
+fn min_eig_rel(m: &DMatrix<f64>) -> (f64, f64) {
+    if m.nrows() == 0 {
+        return (0.0, 0.0);
+    }
+    let s = (m + m.transpose()) * 0.5;
+    let e = nalgebra::SymmetricEigen::new(s).eigenvalues;
+    let (lo, hi) = (e.min(), e.abs().max());
+    (lo, if hi > 0.0 { lo / hi } else { 0.0 })
+}
+
+fn psd(path: &str, what: &str, m: &DMatrix<f64>) -> Result<(), ModelError> {
+    let (lo, rel) = min_eig_rel(m);
+    if rel < -PSD_TOL {
+        return Err(err(
+            path,
+            format!("expected a positive semi-definite {what}, found the eigenvalue {lo:e}"),
+        ));
+    }
+    Ok(())
+}
+
+fn dm3(m: &Matrix3<f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(3, 3, |i, j| m[(i, j)])
+}
+
+/// The nodes of a SID body.
+fn nodes(path: &str, ns: &[SidNodeSpec], nm: usize) -> Result<Vec<FlexNode>, ModelError> {
+    if ns.is_empty() {
+        return Err(err(
+            format!("{path}.nodes"),
+            "expected at least one node (the inboard hinge's), found none",
+        ));
+    }
+    let mut out = Vec::with_capacity(ns.len());
+    for (k, n) in ns.iter().enumerate() {
+        let p = format!("{path}.nodes[{k}]");
+        if ns[..k].iter().any(|o| o.name == n.name) {
+            return Err(err(
+                format!("{p}.name"),
+                format!("expected a unique node name, found \"{}\" twice", n.name),
+            ));
+        }
+        finite(&format!("{p}.position"), &n.position)?;
+        count(
+            &format!("{p}.phi"),
+            "one [x, y, z] per mode",
+            nm,
+            n.phi.len(),
+        )?;
+        let mut phi = Vec::with_capacity(nm);
+        for v in &n.phi {
+            finite(&format!("{p}.phi"), v)?;
+            phi.push(Vector3::from(*v));
+        }
+        let psi = match &n.psi {
+            Some(ps) => {
+                count(&format!("{p}.psi"), "one [x, y, z] per mode", nm, ps.len())?;
+                let mut psi = Vec::with_capacity(nm);
+                for v in ps {
+                    finite(&format!("{p}.psi"), v)?;
+                    psi.push(Vector3::from(*v));
+                }
+                psi
+            }
+            None => vec![Vector3::zeros(); nm],
+        };
+        out.push(FlexNode {
+            name: n.name.clone(),
+            r_NB_B: Vector3::from(n.position),
+            phi,
+            psi,
+            fs: None,
+        });
+    }
+    Ok(out)
+}
+
+/// Validates SID data at `path` (e.g. `body[1].flex.sid`) into a body
+/// (stiffness, frequencies, modal mass; damping and initial values are the
+/// caller's). The constrained-mode check needs the hinge and is separate.
+pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
+    let nm = s.shape_integral.len();
+    if !(s.mass.is_finite() && s.mass > 0.0) {
+        return Err(err(
+            format!("{path}.mass"),
+            format!("expected a finite mass > 0 [kg], found {}", s.mass),
+        ));
+    }
+    finite(&format!("{path}.first_moment"), &s.first_moment)?;
+    let ip = format!("{path}.inertia");
+    let inertia = mat3(&ip, &s.inertia)?;
+    symmetric(&ip, &dm3(&inertia))?;
+    psd(&ip, "inertia tensor", &dm3(&inertia))?;
+    let inertia = (inertia + inertia.transpose()) * 0.5;
+    let rip = format!("{path}.rotary_inertia");
+    let rotary_inertia = match &s.rotary_inertia {
+        Some(r) => {
+            let r = mat3(&rip, r)?;
+            symmetric(&rip, &dm3(&r))?;
+            psd(&rip, "rotary inertia", &dm3(&r))?;
+            (r + r.transpose()) * 0.5
+        }
+        None => Matrix3::zeros(),
+    };
+    let mut shape = Vec::with_capacity(nm);
+    for v in &s.shape_integral {
+        finite(&format!("{path}.shape_integral"), v)?;
+        shape.push(Vector3::from(*v));
+    }
+    let pp = format!("{path}.position_shape_integral");
+    count(
+        &pp,
+        "one 3×3 matrix per mode",
+        nm,
+        s.position_shape_integral.len(),
+    )?;
+    let position_shape = s
+        .position_shape_integral
+        .iter()
+        .map(|m| mat3(&pp, m))
+        .collect::<Result<Vec<_>, _>>()?;
+    let qp = format!("{path}.shape_product_integral");
+    count(
+        &qp,
+        "one row of 3×3 matrices per mode",
+        nm,
+        s.shape_product_integral.len(),
+    )?;
+    let mut shape_shape = Vec::with_capacity(nm * nm);
+    for (m, row) in s.shape_product_integral.iter().enumerate() {
+        count(
+            &format!("{qp}[{m}]"),
+            "one 3×3 matrix per mode",
+            nm,
+            row.len(),
+        )?;
+        for q in row {
+            shape_shape.push(mat3(&format!("{qp}[{m}]"), q)?);
+        }
+    }
+    // Q_nm = Q_mnᵀ, and the Gram matrix Σ m [Φ_1; …; Φ_n][…]ᵀ is PSD.
+    let mut gram = DMatrix::zeros(3 * nm, 3 * nm);
+    for m in 0..nm {
+        for n in 0..nm {
+            let q = &shape_shape[m * nm + n];
+            gram.view_mut((3 * m, 3 * n), (3, 3)).copy_from(q);
+        }
+    }
+    if let Err(e) = symmetric(&qp, &gram) {
+        return Err(err(
+            &qp,
+            format!(
+                "expected [n][m] to be the transpose of [m][n] (∫ Φ_m Φ_nᵀ dm), found otherwise: {}",
+                e.message
+            ),
+        ));
+    }
+    psd(
+        &qp,
+        "matrix of shape products (∫ Φ Φᵀ dm over all modes)",
+        &gram,
+    )?;
+    let rsp = format!("{path}.rotary_shape_integral");
+    let rotary_shape = match &s.rotary_shape_integral {
+        Some(v) => {
+            count(&rsp, "one [x, y, z] per mode", nm, v.len())?;
+            v.iter()
+                .map(|x| finite(&rsp, x).map(|_| Vector3::from(*x)))
+                .collect::<Result<Vec<_>, _>>()?
+        }
+        None => vec![Vector3::zeros(); nm],
+    };
+    let rpp = format!("{path}.rotary_shape_product_integral");
+    let rotary_shape_shape = match &s.rotary_shape_product_integral {
+        Some(rows) => square(&rpp, rows, nm)?,
+        None => DMatrix::zeros(nm, nm),
+    };
+    psd(&rpp, "matrix (Σ Ψᵀ I Ψ)", &rotary_shape_shape)?;
+    let inv = ModalInvariants::new(
+        s.mass,
+        Vector3::from(s.first_moment),
+        inertia,
+        rotary_inertia,
+        shape,
+        position_shape,
+        shape_shape,
+        rotary_shape,
+        rotary_shape_shape,
+    );
+    let modal_mass = inv.modal_mass();
+    for m in 0..nm {
+        if modal_mass[(m, m)].is_nan() || modal_mass[(m, m)] <= 0.0 {
+            return Err(err(
+                format!("{qp}[{m}][{m}]"),
+                format!(
+                    "expected a mode that moves some mass (modal mass > 0), found modal mass {}",
+                    modal_mass[(m, m)]
+                ),
+            ));
+        }
+    }
+    let (lo, rel) = min_eig_rel(&modal_mass);
+    if rel <= PSD_TOL {
+        return Err(err(
+            &qp,
+            format!("expected a positive definite modal mass (tr ∫ Φ_m Φ_nᵀ dm + Σ Ψᵀ I Ψ), found the eigenvalue {lo:e} (linearly dependent modes)"),
+        ));
+    }
+    moment_matrix(path, &inv)?;
+    let stiffness = match (&s.modal_stiffness, &s.frequencies) {
+        (Some(k), None) => {
+            let kp = format!("{path}.modal_stiffness");
+            let k = square(&kp, k, nm)?;
+            psd(&kp, "modal stiffness", &k)?;
+            k
+        }
+        (None, Some(f)) => {
+            let fp = format!("{path}.frequencies");
+            count(&fp, "one frequency [Hz] per mode", nm, f.len())?;
+            if let Some(x) = f.iter().find(|x| !(x.is_finite() && **x >= 0.0)) {
+                return Err(err(
+                    &fp,
+                    format!("expected finite frequencies >= 0 [Hz], found {x}"),
+                ));
+            }
+            DMatrix::from_fn(nm, nm, |m, n| {
+                if m == n {
+                    (2.0 * std::f64::consts::PI * f[m]).powi(2) * modal_mass[(m, m)]
+                } else {
+                    0.0
+                }
+            })
+        }
+        (Some(_), Some(_)) => {
+            return Err(err(
+                path,
+                "expected either modal_stiffness or frequencies, found both",
+            ))
+        }
+        (None, None) => {
+            return Err(err(
+                path,
+                "expected modal_stiffness or frequencies [Hz], found neither",
+            ))
+        }
+    };
+    let nodes = nodes(path, &s.nodes, nm)?;
+    let omega = (0..nm)
+        .map(|m| (stiffness[(m, m)] / modal_mass[(m, m)]).sqrt())
+        .collect();
+    let mut body = FlexBody {
+        n_modes: nm,
+        particles: Vec::new(),
+        nodes,
+        stiffness,
+        damping: DMatrix::zeros(nm, nm),
+        modal_mass: DMatrix::zeros(nm, nm),
+        omega,
+        sensors: Vec::new(),
+        eta0: vec![0.0; nm],
+        eta_dot0: vec![0.0; nm],
+        geometric_stiffening: false,
+        fs_axis: Vector3::zeros(),
+        q_offset: 0,
+        u_offset: 0,
+        rot_inertia: Matrix3::zeros(),
+        rot_psi: Vec::new(),
+        rot_psi_psi: DMatrix::zeros(nm, nm),
+        invariants: Some(inv),
+    };
+    body.finish();
+    Ok(body)
+}
+
+/// An n×n symmetric matrix given as rows.
+fn square(path: &str, rows: &[Vec<f64>], n: usize) -> Result<DMatrix<f64>, ModelError> {
+    count(path, "one row per mode", n, rows.len())?;
+    for (i, r) in rows.iter().enumerate() {
+        count(&format!("{path}[{i}]"), "one value per mode", n, r.len())?;
+        finite(&format!("{path}[{i}]"), r)?;
+    }
+    let m = DMatrix::from_fn(n, n, |i, j| rows[i][j]);
+    symmetric(path, &m)?;
+    Ok((&m + m.transpose()) * 0.5)
+}
+
+/// The moment matrix `Z = Σ m [1; p; Φ_1 … Φ_n][…]ᵀ` of a mass
+/// distribution is positive semi-definite (eq. (11.8)); invariants that are
+/// each plausible but belong to no mass distribution fail here.
+fn moment_matrix(path: &str, inv: &ModalInvariants) -> Result<(), ModelError> {
+    let nm = inv.n_modes();
+    // Rotary part: Σ_k Lᵀ I_k L with L = [1 | Ψ_1 … Ψ_n] is PSD too.
+    let mut r = DMatrix::zeros(3 + nm, 3 + nm);
+    r.view_mut((0, 0), (3, 3)).copy_from(&inv.rotary_inertia);
+    for m in 0..nm {
+        for i in 0..3 {
+            r[(i, 3 + m)] = inv.rotary_shape[m][i];
+            r[(3 + m, i)] = inv.rotary_shape[m][i];
+        }
+        for n in 0..nm {
+            r[(3 + m, 3 + n)] = inv.rotary_shape_shape[(m, n)];
+        }
+    }
+    let (lo, rel) = min_eig_rel(&r);
+    if rel < -PSD_TOL {
+        return Err(err(
+            path,
+            format!("expected rotary invariants of rotary inertias (the matrix [Σ I, Σ IΨ; Σ ΨᵀI, Σ ΨᵀIΨ] positive semi-definite: rotary_inertia, rotary_shape_integral and rotary_shape_product_integral together), found the eigenvalue {lo:e}"),
+        ));
+    }
+    let d = 4 + 3 * nm;
+    let mut z = DMatrix::zeros(d, d);
+    z[(0, 0)] = inv.mass;
+    // Σ m p pᵀ = ½ tr(J_t) 1 − J_t of the translational inertia
+    // J_t = J_0 − Σ I_k.
+    let jt = inv.inertia - inv.rotary_inertia;
+    let p0 = Matrix3::identity() * (0.5 * jt.trace()) - jt;
+    z.view_mut((1, 1), (3, 3)).copy_from(&p0);
+    for i in 0..3 {
+        z[(0, 1 + i)] = inv.first_moment[i];
+        z[(1 + i, 0)] = inv.first_moment[i];
+    }
+    for m in 0..nm {
+        let o = 4 + 3 * m;
+        for i in 0..3 {
+            z[(0, o + i)] = inv.shape[m][i];
+            z[(o + i, 0)] = inv.shape[m][i];
+        }
+        z.view_mut((1, o), (3, 3)).copy_from(&inv.position_shape[m]);
+        z.view_mut((o, 1), (3, 3))
+            .copy_from(&inv.position_shape[m].transpose());
+        for n in 0..nm {
+            let on = 4 + 3 * n;
+            z.view_mut((o, on), (3, 3))
+                .copy_from(&inv.shape_shape[m * nm + n]);
+        }
+    }
+    // Scale-free: S^{-1/2} Z S^{-1/2} with one scale per block (mass,
+    // position, each mode), so that units do not matter.
+    let p_scale = p0.trace().max(0.0);
+    let mut scale = vec![inv.mass, p_scale, p_scale, p_scale];
+    for m in 0..nm {
+        let t = inv.shape_shape[m * nm + m].trace().max(0.0);
+        scale.extend([t, t, t]);
+    }
+    for x in scale.iter_mut() {
+        *x = if *x > 0.0 { 1.0 / x.sqrt() } else { 1.0 };
+    }
+    for i in 0..d {
+        for j in 0..d {
+            z[(i, j)] *= scale[i] * scale[j];
+        }
+    }
+    let (lo, _) = min_eig_rel(&z);
+    if lo < -PSD_TOL {
+        return Err(err(
+            path,
+            format!("expected invariants of a mass distribution (moment matrix Σ m [1; p; Φ][1; p; Φ]ᵀ positive semi-definite), found the normalised eigenvalue {lo:e}"),
+        ));
+    }
+    Ok(())
+}
+
+fn rows3(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ]
+}
+
+fn arr3(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// The SID data of a body: its invariants (from its particles, eq. (11.1)
+/// –(11.2), without foreshortening), modal stiffness and nodes.
+pub fn sid_spec(body: &FlexBody) -> SidSpec {
+    let inv = ModalInvariants::from_particles(body);
+    let nm = body.n_modes;
+    let nonzero_rot =
+        inv.rotary_shape.iter().any(|v| v.amax() > 0.0) || inv.rotary_shape_shape.amax() > 0.0;
+    SidSpec {
+        mass: inv.mass,
+        first_moment: arr3(&inv.first_moment),
+        inertia: rows3(&inv.inertia),
+        rotary_inertia: (inv.rotary_inertia.amax() > 0.0).then(|| rows3(&inv.rotary_inertia)),
+        shape_integral: inv.shape.iter().map(arr3).collect(),
+        position_shape_integral: inv.position_shape.iter().map(rows3).collect(),
+        shape_product_integral: (0..nm)
+            .map(|m| {
+                (0..nm)
+                    .map(|n| rows3(&inv.shape_shape[m * nm + n]))
+                    .collect()
+            })
+            .collect(),
+        rotary_shape_integral: nonzero_rot.then(|| inv.rotary_shape.iter().map(arr3).collect()),
+        rotary_shape_product_integral: nonzero_rot.then(|| {
+            (0..nm)
+                .map(|m| (0..nm).map(|n| inv.rotary_shape_shape[(m, n)]).collect())
+                .collect()
+        }),
+        modal_stiffness: Some(
+            (0..nm)
+                .map(|m| (0..nm).map(|n| body.stiffness[(m, n)]).collect())
+                .collect(),
+        ),
+        frequencies: None,
+        nodes: body
+            .nodes
+            .iter()
+            .map(|n| SidNodeSpec {
+                name: n.name.clone(),
+                position: arr3(&n.r_NB_B),
+                phi: n.phi.iter().map(arr3).collect(),
+                psi: n
+                    .psi
+                    .iter()
+                    .any(|v| v.amax() > 0.0)
+                    .then(|| n.psi.iter().map(arr3).collect()),
+            })
+            .collect(),
+    }
+}
