@@ -2,6 +2,10 @@
 //! real-time factor of a simulation (RK4 at 1 ms; DOPRI5 at rtol = 1e-10)
 //! for every example model. Prints a Markdown table; the README quotes it.
 //!
+//! A second table times the derivative of the same two solar arrays as
+//! particles (beam bodies, geometric stiffening off) and as precomputed
+//! modal invariants (SID bodies, docs/derivation.md §11).
+//!
 //! Timing: each figure is the median over 15 batches, each batch long enough
 //! (≥ 20 ms) that timer resolution does not matter; a warm-up batch first.
 
@@ -102,5 +106,38 @@ fn main() {
             rtf_rk4,
             rtf_dp
         );
+    }
+    sid_vs_particles(&dir);
+}
+
+/// Derivative time of the solar-array spacecraft with its arrays as beam
+/// particles (stiffening off, the linear model the SID files reproduce) and
+/// as SID invariants.
+fn sid_vs_particles(dir: &std::path::Path) {
+    let mut beam = load::read_file(&dir.join("bus_4vscmg_flex_arrays.toml")).unwrap();
+    for b in beam.bodies.iter_mut() {
+        if let Some(f) = b.flex.as_mut() {
+            f.geometric_stiffening = Some(false);
+        }
+    }
+    let sid = load::read_file(&dir.join("bus_4vscmg_sid_arrays.toml")).unwrap();
+    println!();
+    println!("| two solar arrays (4 modes each) as | derivative |");
+    println!("|---|---|");
+    for (label, spec) in [
+        (
+            "particles (beam, 40 Gauss points each, no stiffening)",
+            beam,
+        ),
+        ("modal invariants (SID files)", sid),
+    ] {
+        let mut sim = Simulation::new(Model::from_spec(&spec).unwrap());
+        let x = sim.state.x.clone();
+        let mut dx = vec![0.0; x.len()];
+        let t = time_per_call(|| {
+            derivative(&sim.model, &mut sim.ws, &sim.inputs, black_box(&x), &mut dx).unwrap();
+            black_box(&dx);
+        });
+        println!("| {label} | {:.2} µs |", t * 1e6);
     }
 }
