@@ -545,7 +545,7 @@ fn sid_wrong_number_of_position_shape_integrals() {
             v["position_shape_integral"].as_array_mut().unwrap().pop();
         },
         "position_shape_integral",
-        &["(4, one per mode), found 3"],
+        &["one 3×3 matrix per mode (4 modes), found 3"],
     );
 }
 
@@ -554,7 +554,7 @@ fn sid_shape_products_not_transposes() {
     assert_sid_error(
         |v| v["shape_product_integral"][0][1][0][2] = 0.25.into(),
         "shape_product_integral",
-        &["transpose of [m][n]"],
+        &["expected [0][1] to be the transpose of [1][0]"],
     );
 }
 

@@ -23,7 +23,7 @@ fn count(path: &str, what: &str, n: usize, found: usize) -> Result<(), ModelErro
     if n != found {
         return Err(err(
             path,
-            format!("expected {what} ({n}, one per mode), found {found}"),
+            format!("expected {what} ({n} modes), found {found}"),
         ));
     }
     Ok(())
@@ -214,14 +214,17 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
             gram.view_mut((3 * m, 3 * n), (3, 3)).copy_from(q);
         }
     }
-    if let Err(e) = symmetric(&qp, &gram) {
-        return Err(err(
-            &qp,
-            format!(
-                "expected [n][m] to be the transpose of [m][n] (∫ Φ_m Φ_nᵀ dm), found otherwise: {}",
-                e.message
-            ),
-        ));
+    let scale = gram.amax();
+    for m in 0..nm {
+        for n in 0..=m {
+            let d = (shape_shape[n * nm + m] - shape_shape[m * nm + n].transpose()).amax();
+            if d > SYM_TOL * scale {
+                return Err(err(
+                    &qp,
+                    format!("expected [{n}][{m}] to be the transpose of [{m}][{n}] (∫ Φ_m Φ_nᵀ dm), found a difference of {d:e}"),
+                ));
+            }
+        }
     }
     psd(
         &qp,
