@@ -33,7 +33,8 @@ pub fn run(model_path: &Path, body: &str, output: &Path) -> Result<String, Strin
     let fb =
         build_flex(&format!("body[{i}]"), f, &hinge).map_err(|e| e.in_file(&file).to_string())?;
     let data = sid::sid_spec(&fb);
-    let text = serde_json::to_string_pretty(&data).expect("finite numbers serialise");
+    let value = serde_json::to_value(&data).expect("finite numbers serialise");
+    let text = layout(&value, 0);
     std::fs::write(output, text + "\n")
         .map_err(|e| format!("{}: cannot write: {e}", output.display()))?;
     let mut msg = format!(
@@ -47,4 +48,75 @@ pub fn run(model_path: &Path, body: &str, output: &Path) -> Result<String, Strin
         msg.push_str("; note: the invariants carry no foreshortening, so a body that uses them is linear (no geometric stiffening)");
     }
     Ok(msg)
+}
+
+/// Depth of nested arrays of numbers (`None` if anything else is inside).
+fn numeric_depth(v: &serde_json::Value) -> Option<usize> {
+    match v {
+        serde_json::Value::Number(_) => Some(0),
+        serde_json::Value::Array(a) => a
+            .iter()
+            .map(numeric_depth)
+            .try_fold(0, |d, x| x.map(|x| d.max(x)))
+            .map(|d| d + 1),
+        _ => None,
+    }
+}
+
+/// Field order of `SidSpec` and `SidNodeSpec` in the written file.
+const ORDER: [&str; 16] = [
+    "mass",
+    "first_moment",
+    "inertia",
+    "rotary_inertia",
+    "shape_integral",
+    "position_shape_integral",
+    "shape_product_integral",
+    "rotary_shape_integral",
+    "rotary_shape_product_integral",
+    "modal_stiffness",
+    "frequencies",
+    "nodes",
+    "name",
+    "position",
+    "phi",
+    "psi",
+];
+
+/// Pretty JSON with vectors and 3×3 matrices on one line each, so that a
+/// SID file reads like its tables (the numbers are serde_json's, exact).
+fn layout(v: &serde_json::Value, indent: usize) -> String {
+    let pad = "  ".repeat(indent + 1);
+    let end = "  ".repeat(indent);
+    match v {
+        serde_json::Value::Object(m) => {
+            // The schema's order (serde_json's map is sorted by name).
+            let rank = |k: &str| ORDER.iter().position(|o| *o == k).unwrap_or(ORDER.len());
+            let mut keys: Vec<(&String, &serde_json::Value)> = m.iter().collect();
+            keys.sort_by_key(|(k, _)| rank(k));
+            let items: Vec<String> = keys
+                .into_iter()
+                .map(|(k, x)| {
+                    format!(
+                        "{pad}{}: {}",
+                        serde_json::Value::from(k.as_str()),
+                        layout(x, indent + 1)
+                    )
+                })
+                .collect();
+            format!("{{\n{}\n{end}}}", items.join(",\n"))
+        }
+        serde_json::Value::Array(a) if a.is_empty() || numeric_depth(v).is_some_and(|d| d <= 2) => {
+            let items: Vec<String> = a.iter().map(|x| layout(x, indent + 1)).collect();
+            format!("[{}]", items.join(", "))
+        }
+        serde_json::Value::Array(a) => {
+            let items: Vec<String> = a
+                .iter()
+                .map(|x| format!("{pad}{}", layout(x, indent + 1)))
+                .collect();
+            format!("[\n{}\n{end}]", items.join(",\n"))
+        }
+        x => x.to_string(),
+    }
 }
