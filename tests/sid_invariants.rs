@@ -272,10 +272,12 @@ fn sid_and_particle_trajectories_agree_over_10_s() {
 }
 
 /// Momentum and energy of a SID model with VSCMGs (one on a node of a SID
-/// body) are conserved torque-free, and E − W_motor with the wheel motors
-/// working, with the bound and reason of tests/physics_conservation.rs
-/// (DOPRI5 at 1e-12, drift below 1e-10 over 5 s). The momenta and energy
-/// come from the invariants (eq. (11.11)), independently of the mass matrix.
+/// body, a rigid arm hinged at another node) are conserved torque-free, and
+/// momentum and E − W_motor with the wheel motors working (their work is
+/// ~1e-5 of the energy, 1e5 times the bound), with the bound and reason of
+/// tests/physics_conservation.rs (DOPRI5 at 1e-12, drift below 1e-10 over
+/// 5 s; measured ≤ 6e-14). The momenta and energy come from the invariants
+/// (eq. (11.11)), independently of the mass matrix.
 #[test]
 fn sid_model_conserves_momentum_and_energy() {
     let mut s = sid_version(&beam_fixture(false));
@@ -284,14 +286,19 @@ fn sid_model_conserves_momentum_and_energy() {
             f.damping_ratio = None;
         }
     }
-    for (label, spec) in [
-        ("torque-free", torque_free(s.clone())),
-        ("motors", s.clone()),
-    ] {
+    // With motors working: every wheel held at constant speed (SGCMG) and
+    // the gimbals started moving, so the wheel motors do work as the
+    // gimbals and the arrays turn the wheels' axes.
+    let mut motors = s.clone();
+    for d in motors.vscmgs.iter_mut() {
+        d.kind = gyroflex::model::DeviceKind::Sgcmg;
+        d.gamma_dot0 = 0.2;
+    }
+    for (label, spec) in [("torque-free", torque_free(s.clone())), ("motors", motors)] {
         let mut sim = Simulation::new(build(&with_dopri(spec, 1e-12, 1e-12)));
         let q0 = sim.evaluate().unwrap();
         let w0 = sim.state.x[sim.layout().w_motor()];
-        let (mut dh, mut dp, mut de) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut dh, mut dp, mut de, mut work) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         let e_scale = q0.kinetic.abs() + q0.potential.abs();
         let p_scale = q0.p_N.norm().max(1e-3 * q0.h_N.norm());
         for k in 1..=10 {
@@ -301,8 +308,13 @@ fn sid_model_conserves_momentum_and_energy() {
             dh = dh.max((q.h_N - q0.h_N).norm() / q0.h_N.norm());
             dp = dp.max((q.p_N - q0.p_N).norm() / p_scale);
             de = de.max((q.energy() - (w - w0) - q0.energy()).abs() / e_scale);
+            work = work.max((w - w0).abs() / e_scale);
         }
-        eprintln!("{label}: dH {dh:.2e} dp {dp:.2e} dE {de:.2e}");
+        if label == "motors" {
+            // The motors' work is not negligible, so the balance is tested.
+            assert!(work > 1e-6, "motor work {work:e}");
+        }
+        eprintln!("{label}: dH {dh:.2e} dp {dp:.2e} dE {de:.2e} W {work:.2e}");
         assert!(dh < 1e-10, "{label}: angular momentum drift {dh:e}");
         assert!(dp < 1e-10, "{label}: linear momentum drift {dp:e}");
         assert!(de < 1e-10, "{label}: energy drift {de:e}");
