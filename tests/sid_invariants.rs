@@ -679,6 +679,30 @@ fn sid_unknown_field() {
     );
 }
 
+/// Parse errors of a SID file are worded as for model files.
+#[test]
+fn sid_wrong_type_and_missing_field() {
+    assert_sid_error(
+        |v| v["mass"] = "heavy".into(),
+        "mass",
+        &["expected a number, found the string \"heavy\""],
+    );
+    assert_sid_error(
+        |v| {
+            v.as_object_mut().unwrap().remove("shape_product_integral");
+        },
+        "shape_product_integral",
+        &["`shape_product_integral`, found none"],
+    );
+    assert_sid_error(
+        |v| {
+            v["nodes"][2].as_object_mut().unwrap().remove("name");
+        },
+        "nodes[2].name",
+        &["expected the node's name, found none"],
+    );
+}
+
 #[test]
 fn sid_geometric_stiffening_rejected() {
     let model = BAD_BASE.replace(

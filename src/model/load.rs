@@ -63,6 +63,32 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
 /// Parses model text. Errors carry the field path (via
 /// `serde_path_to_error`) and an "expected …, found …" message.
 pub fn parse_str(text: &str, format: Format, file: &str) -> Result<ModelFile, ModelError> {
+    parse_as(text, format, required)
+        .map_err(|(path, message)| ModelError::new(path, message).in_file(file))
+}
+
+/// Parses a JSON data file referenced by a model (`sid_file`) as `T`, with
+/// errors rewritten as for model files: (field path, "expected …, found …").
+pub fn parse_json_data<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, (String, String)> {
+    parse_as(text, Format::Json, required_data)
+}
+
+/// What a required field holds, for "expected …, found none".
+type Required = fn(&str, &str) -> String;
+
+/// `required` for data files: the field's name (the format docs describe it).
+fn required_data(path: &str, field: &str) -> String {
+    match field {
+        "name" if path.starts_with("nodes") => "the node's name".into(),
+        f => format!("a value for the required field `{f}`"),
+    }
+}
+
+fn parse_as<T: serde::de::DeserializeOwned>(
+    text: &str,
+    format: Format,
+    required: Required,
+) -> Result<T, (String, String)> {
     let result = match format {
         Format::Toml => {
             let de = toml::Deserializer::new(text);
@@ -95,12 +121,12 @@ pub fn parse_str(text: &str, format: Format, file: &str) -> Result<ModelFile, Mo
         }
     };
     result.map_err(|raw| {
-        let (path, message) = rewrite(&raw, format, text);
+        let (path, message) = rewrite(&raw, format, text, required);
         let message = match raw.position {
             Some((l, c)) => format!("{message} (line {l}, column {c})"),
             None => message,
         };
-        ModelError::new(path, message).in_file(file)
+        (path, message)
     })
 }
 
@@ -197,7 +223,7 @@ fn toml_table_path(table: &str, text: &str, line: Option<usize>) -> String {
 }
 
 /// Rewrites a parser error as (field path, "expected …, found …").
-fn rewrite(raw: &RawError, format: Format, text: &str) -> (String, String) {
+fn rewrite(raw: &RawError, format: Format, text: &str, required: Required) -> (String, String) {
     let path = clean_path(&raw.path);
     // One line: toml's syntax errors span several.
     let msg = raw
@@ -302,7 +328,7 @@ pub fn read_file(path: &Path) -> Result<ModelFile, ModelError> {
 }
 
 /// Reads and parses a model file alone (references to data files kept).
-pub fn read_file_only(path: &Path) -> Result<ModelFile, ModelError> {
+fn read_file_only(path: &Path) -> Result<ModelFile, ModelError> {
     let file = path.display().to_string();
     let format = Format::from_path(path).ok_or_else(|| {
         let found = match path.extension() {

@@ -99,15 +99,12 @@ pub fn inline_sid_files(spec: &mut ModelFile, model_path: &Path) -> Result<(), M
                 ),
             )
         })?;
-        let mut de = serde_json::Deserializer::from_str(&text);
         let in_file = |at: &str, msg: &str| {
             let at = if at.is_empty() { "(root)" } else { at };
             ModelError::new(&fp, format!("in \"{}\" at {at}: {msg}", full.display()))
         };
-        let sid: schema::SidSpec = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let at = e.path().to_string();
-            in_file(&at, &e.into_inner().to_string())
-        })?;
+        let sid: schema::SidSpec =
+            load::parse_json_data(&text).map_err(|(at, msg)| in_file(&at, &msg))?;
         let body = sid::sid_body("", &sid)
             .map_err(|e| in_file(e.path.trim_start_matches('.'), &e.message))?;
         flex_build::constrained_modes(&body, &hinge, "nodes", "nodes")
