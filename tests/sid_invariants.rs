@@ -6,7 +6,7 @@
 
 mod common;
 use common::*;
-use gyroflex::dynamics::{derivative, global_matrices, Inputs, State, Workspace};
+use gyroflex::dynamics::{derivative, global_matrices, Inputs, Workspace};
 use gyroflex::flex::invariants::ModalInvariants;
 use gyroflex::model::flex_build::build_flex;
 use gyroflex::model::schema::ModelFile;
@@ -781,5 +781,4 @@ fn cli_invariants_rejects_rigid_and_unknown_bodies() {
         assert!(e.contains(part) && e.lines().count() == 1, "{e}");
         assert!(!o.exists());
     }
-    let _ = State::initial;
 }
