@@ -107,7 +107,8 @@ pub fn global_matrices(
                 ws.vc[base + a].dot(&fg) + ws.v[base + a].dot(&fo) + ws.w[base + a].dot(&to);
         }
         if let Some(f) = &b.flex {
-            // Modal stiffness and damping, eq. (10.8); particles' gravity.
+            // Modal stiffness and damping, eq. (10.8); gravity on the particles
+            // or, for a SID body, through its invariants.
             let (qo, uo) = (f.q_offset, f.u_offset);
             for m in 0..f.n_modes {
                 defl[uo + m] = x[qo + m];
@@ -117,6 +118,24 @@ pub fn global_matrices(
                 }
             }
             let eta = &x[qo..qo + f.n_modes];
+            if let Some(inv) = &f.invariants {
+                // SID body (eq. (11.2)): Σ m_k (V_a + W_a × ρ_k)·g =
+                // V_a·(m g) + W_a·(c(η) × g), c(η) = c + Σ A_m η_m; modal
+                // rows Σ m_k (C Φ_k,m)·g = (C A_m)·g.
+                let mut c = inv.first_moment;
+                for m in 0..f.n_modes {
+                    c += inv.shape[m] * eta[m];
+                }
+                let c = bk.C_N_B * c;
+                let fgi = model.gravity * inv.mass;
+                for &a in &b.support {
+                    q_ext[a] +=
+                        ws.v[base + a].dot(&fgi) + ws.w[base + a].dot(&c.cross(&model.gravity));
+                }
+                for m in 0..f.n_modes {
+                    q_ext[uo + m] += (bk.C_N_B * inv.shape[m]).dot(&model.gravity);
+                }
+            }
             for pt in &f.particles {
                 let rho = f.point_position(&pt.r_PB_B, &pt.phi, pt.fs.as_ref(), eta);
                 let rho = bk.C_N_B * rho;
