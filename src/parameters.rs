@@ -34,10 +34,14 @@ pub const BEAM_PROPERTIES: [(&str, &str, &str); 7] = [
 ];
 
 /// Number of modes of a flexible body's specification, when it says so
-/// itself (a beam, inline nodal data; files are inlined when packaged).
+/// itself (a beam, inline nodal or SID data; files are inlined when
+/// packaged).
 fn spec_modes(f: &FlexSpec) -> Option<usize> {
     if let Some(b) = &f.beam {
         return Some(b.modes);
+    }
+    if let Some(sid) = &f.sid {
+        return Some(sid.shape_integral.len());
     }
     f.nodal.as_ref().map(|n| n.modes.len())
 }
