@@ -41,9 +41,20 @@ fn tree8(drive: DriveMode) -> Model {
 }
 
 /// Random state (`common::random_state`, wheel speeds up to ±500 rad/s) with
-/// the gimbal rates of locked gimbals set to 0, as the model requires.
+/// the gimbal rates of locked gimbals set to 0, as the model requires. Modal
+/// coordinates are scaled to [−0.2, 0.2] (mass-normalised beam modes: elastic
+/// displacements up to ~0.1 m and rotations up to ~0.2 rad, large enough for
+/// the foreshortening and the Cayley rotation to matter); modal rates stay in
+/// [−1, 1].
 fn state(m: &Model, rng: &mut Rng) -> Vec<f64> {
     let mut x = random_state(m, rng, 500.0);
+    for b in &m.bodies {
+        if let Some(f) = &b.flex {
+            for v in &mut x[f.q_offset..f.q_offset + f.n_modes] {
+                *v *= 0.2;
+            }
+        }
+    }
     let l = StateLayout::of(m);
     for (i, d) in m.devices.iter().enumerate() {
         if d.gimbal == Channel::Locked {
@@ -140,6 +151,78 @@ fn tree8_accelerations_agree_in_every_drive_mode() {
     }
 }
 
+/// The flexible tree (`models/tree8_flexible.toml`: beams with geometric
+/// stiffening, lumped nodal data with rotary inertia, hinges and VSCMGs on
+/// flexible nodes) with gravity, dampers and one body without load inputs,
+/// as [`tree8`].
+fn tree8_flexible(drive: DriveMode) -> Model {
+    let mut s = with_drive(spec_named("tree8_flexible"), drive);
+    s.gravity = [0.4, -9.81, 1.3];
+    for (i, b) in s.bodies.iter_mut().enumerate() {
+        let nu = gyroflex::model::Joint::dims(b.joint.kind).1;
+        if nu > 0 {
+            b.joint.damping = Some((0..nu).map(|k| 0.5 + 0.1 * (i + k) as f64).collect());
+        }
+    }
+    s.bodies[2].external_load = false;
+    build(&s)
+}
+
+/// Every modal coordinate and rate of a random state is non-zero, so the
+/// comparisons exercise the elastic terms (checked, not assumed).
+fn assert_modal_state_nonzero(m: &Model, seed: u64) {
+    let mut rng = Rng::new(seed);
+    let x = state(m, &mut rng);
+    let l = StateLayout::of(m);
+    let mut n = 0;
+    for b in &m.bodies {
+        if let Some(f) = &b.flex {
+            for k in 0..f.n_modes {
+                assert!(x[f.q_offset + k] != 0.0 && x[l.nq + f.u_offset + k] != 0.0);
+                n += 1;
+            }
+        }
+    }
+    assert!(n > 0, "{}: no modal coordinates", m.name);
+}
+
+/// Same bound as the rigid tree (see [`ACC_BOUND`]); the flexible models add
+/// modal masses of O(1) against hinge inertias of 1e-2–1e2 and modal
+/// stiffnesses up to (2π·97 Hz)² ≈ 4e5, which the condition number printed
+/// by the test accounts for.
+#[test]
+fn tree8_flexible_accelerations_agree_in_every_drive_mode() {
+    for (k, drive) in DRIVES.into_iter().enumerate() {
+        let m = tree8_flexible(drive);
+        assert_modal_state_nonzero(&m, 21 + k as u64);
+        let (ez, et, kappa) = compare(&m, 100, 21 + k as u64);
+        println!(
+            "tree8_flexible {drive:?}: max rel Δż = {ez:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+        );
+        assert!(ez < ACC_BOUND, "{drive:?}: accelerations differ by {ez:e}");
+        assert!(et < ACC_BOUND, "{drive:?}: motor torques differ by {et:e}");
+    }
+}
+
+/// The flexible space robot (`models/space_robot.toml`: three beam links,
+/// a spherical elbow and a revolute wrist on tip nodes, VSCMGs on nodes), in
+/// every drive mode, with gravity so that every force term is exercised.
+#[test]
+fn space_robot_accelerations_agree_in_every_drive_mode() {
+    for (k, drive) in DRIVES.into_iter().enumerate() {
+        let mut s = with_drive(spec_named("space_robot"), drive);
+        s.gravity = [0.0, 0.0, -3.0];
+        let m = build(&s);
+        assert_modal_state_nonzero(&m, 31 + k as u64);
+        let (ez, et, kappa) = compare(&m, 100, 31 + k as u64);
+        println!(
+            "space_robot {drive:?}: max rel Δż = {ez:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+        );
+        assert!(ez < ACC_BOUND, "{drive:?}: accelerations differ by {ez:e}");
+        assert!(et < ACC_BOUND, "{drive:?}: motor torques differ by {et:e}");
+    }
+}
+
 #[test]
 fn bus_models_accelerations_agree_in_every_drive_mode() {
     for name in ["bus_4vscmg", "bus_4vscmg_panels"] {
@@ -195,21 +278,75 @@ fn unknown_coordinates_are_refused() {
     assert!(recursive::Workspace::try_new(&tree8(DriveMode::Servo)).is_ok());
 }
 
-/// The flexible example model (beam arrays with modal coordinates, VSCMGs
-/// on nodes) is refused, naming what is not handled, rather than run as if
-/// rigid; the rigid example models are accepted.
+/// Every example model, flexible ones included, is accepted; a flexible body
+/// whose mass is not given as particles (as precomputed SID-style invariants
+/// would be) is refused, naming the body, rather than run as if massless.
 #[test]
-fn flexible_models_are_refused() {
-    for name in ["bus_4vscmg", "bus_4vscmg_panels", "tree8_all_hinges"] {
-        assert!(recursive::Workspace::try_new(&build(&spec_named(name))).is_ok());
+fn flexible_models_are_accepted_and_bodies_without_particles_refused() {
+    for path in common::example_models() {
+        let m = build(&common::spec(&path));
+        if let Err(e) = recursive::Workspace::try_new(&m) {
+            panic!("{}: {e}", path.display());
+        }
     }
-    let m = build(&spec_named("bus_4vscmg_flex_arrays"));
+    let mut m = build(&spec_named("space_robot"));
+    let j = m.body_index("upper_a").unwrap();
+    m.bodies[j].flex.as_mut().unwrap().particles.clear();
     let e = recursive::Workspace::try_new(&m).unwrap_err();
-    println!("bus_4vscmg_flex_arrays: {e}");
+    println!("space_robot without particles: {e}");
     assert!(
-        e.reason.contains("flex") || e.reason.contains("coordinates"),
+        e.reason.contains("upper_a") && e.reason.contains("particles"),
         "{e}"
     );
+}
+
+/// The agreement is sensitive to every flexible term: the recursion run on a
+/// copy of the model with one elastic effect removed (foreshortening, rotary
+/// inertia of the particles, the elastic rotation of nodes, modal
+/// stiffness) differs from the global engine on the full model by far more
+/// than the bound, at the same random states.
+#[test]
+fn removing_a_flexible_term_is_detected() {
+    let m = tree8_flexible(DriveMode::Torque);
+    type Edit = fn(&mut gyroflex::flex::body::FlexBody);
+    let edits: [(&str, Edit); 4] = [
+        ("no foreshortening", |f| f.geometric_stiffening = false),
+        ("no rotary inertia", |f| {
+            for p in &mut f.particles {
+                p.I_B = nalgebra::Matrix3::zeros();
+            }
+            f.finish();
+        }),
+        ("no node rotation", |f| {
+            for n in &mut f.nodes {
+                n.psi.iter_mut().for_each(|v| *v = Vector3::zeros());
+            }
+        }),
+        ("no modal stiffness", |f| f.stiffness.fill(0.0)),
+    ];
+    for (what, edit) in edits {
+        let mut m2 = m.clone();
+        for b in &mut m2.bodies {
+            if let Some(f) = b.flex.as_mut() {
+                edit(f);
+            }
+        }
+        let mut rng = Rng::new(3);
+        let mut gws = dynamics::Workspace::new(&m);
+        let mut rws = recursive::Workspace::new(&m2);
+        let mut worst = f64::INFINITY;
+        for _ in 0..10 {
+            let x = state(&m, &mut rng);
+            let inp = random_inputs(&m, &mut rng);
+            dynamics::accelerations(&m, &mut gws, &x, &inp).unwrap();
+            recursive::accelerations(&m2, &mut rws, &x, &inp).unwrap();
+            let scale = inf_norm(gws.zdot.iter().copied());
+            let diff = inf_norm(gws.zdot.iter().zip(&rws.zdot).map(|(a, b)| a - b));
+            worst = worst.min(diff / scale);
+        }
+        println!("{what}: smallest rel Δż over 10 states = {worst:.2e}");
+        assert!(worst > 1e3 * ACC_BOUND, "{what}: {worst:e}");
+    }
 }
 
 /// Either formulation as an ODE for RK4, with quaternion renormalisation

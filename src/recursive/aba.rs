@@ -1,15 +1,19 @@
-//! The articulated-body algorithm with VSCMG leaves (docs/recursive.md §2–4):
-//! an outward pass (kinematics, rigid-body and device inertias and biases),
-//! an inward pass (articulated inertias), an outward pass (accelerations and
-//! the torques of the kinematically driven channels). Every body-level
-//! operation is of fixed size, so the cost is linear in the number of bodies
-//! and devices.
+//! The articulated-body algorithm with VSCMG leaves and flexible bodies
+//! (docs/recursive.md §2–5): an outward pass (kinematics, rigid-body,
+//! particle and device inertias and biases, node motion), an inward pass
+//! (modal condensation and articulated inertias), an outward pass
+//! (accelerations, modal accelerations and the torques of the kinematically
+//! driven channels). Every body-level operation has a size fixed by the body
+//! (6×6, or `n_m`-sized for a body of `n_m` modes), so the cost is linear in
+//! the number of bodies and devices.
 
-use super::spatial::{ang, join, motion_transform, spatial_inertia};
+use super::flex::{cholesky_in_place, cholesky_solve, node_motion, point_kinematics};
+use super::spatial::{ang, join, motion_transform, skew, spatial_inertia};
 use super::support::{check_supported, Unsupported};
 use crate::dynamics::assemble::hinge_deflection;
 use crate::dynamics::state::state_derivative;
 use crate::dynamics::{DynamicsError, Inputs, StateLayout};
+use crate::flex::body::FlexBody;
 use crate::hinge::{hinge_motion, HingeMotion, MAX_HINGE_SPEEDS};
 use crate::model::{Channel, Model};
 use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6};
@@ -46,6 +50,11 @@ struct BodyScratch {
     u_vec: Vector6<f64>,
     /// Classical spatial acceleration `[ω̇; a_B]`.
     acc: Vector6<f64>,
+    /// Index into `Workspace::flex` of this body's modal data, if flexible.
+    flex: Option<usize>,
+    /// Index into `Workspace::flex` of the parent's modal data when this
+    /// body hangs on a node of a flexible parent (columns in `node_cols`).
+    parent_flex: Option<usize>,
 }
 
 impl Default for BodyScratch {
@@ -64,6 +73,52 @@ impl Default for BodyScratch {
             d_inv: Matrix6::identity(),
             u_vec: Vector6::zeros(),
             acc: Vector6::zeros(),
+            flex: None,
+            parent_flex: None,
+        }
+    }
+}
+
+/// Modal scratch of one flexible body (eq. (R17)–(R21)), `n_m` modes.
+#[derive(Debug, Clone)]
+struct FlexScratch {
+    nm: usize,
+    /// Rotary-inertia invariants from the particles, eq. (R18) (constant).
+    i_r: Matrix3<f64>,
+    i_psi: Vec<Vector3<f64>>,
+    psi_i_psi: Vec<f64>,
+    /// Rigid–elastic coupling columns `𝕄_rη,m` (6 each), modal inertia
+    /// `𝕄_ηη` (row-major, overwritten by its Cholesky factor), modal bias
+    /// `p_η` and modal forces `Q_η = −Kη − Dη̇`, eq. (R17)–(R19).
+    bm: Vec<Vector6<f64>>,
+    c: Vec<f64>,
+    pe: Vec<f64>,
+    qe: Vec<f64>,
+    /// Rows of `𝕄_ηη⁻¹ 𝕄_rηᵀ` and `𝕄_ηη⁻¹ (Q_η − p_η)`, eq. (R20).
+    y: Vec<Vector6<f64>>,
+    y0: Vec<f64>,
+    /// Per-point scratch: translational and rotational shape columns.
+    shape: Vec<Vector3<f64>>,
+    shape_w: Vec<Vector3<f64>>,
+}
+
+impl FlexScratch {
+    fn new(f: &crate::flex::body::FlexBody) -> FlexScratch {
+        let nm = f.n_modes;
+        let (i_r, i_psi, psi_i_psi) = super::flex::rotary_invariants(f);
+        FlexScratch {
+            nm,
+            i_r,
+            i_psi,
+            psi_i_psi,
+            bm: vec![Vector6::zeros(); nm],
+            c: vec![0.0; nm * nm],
+            pe: vec![0.0; nm],
+            qe: vec![0.0; nm],
+            y: vec![Vector6::zeros(); nm],
+            y0: vec![0.0; nm],
+            shape: vec![Vector3::zeros(); nm],
+            shape_w: vec![Vector3::zeros(); nm],
         }
     }
 }
@@ -88,6 +143,11 @@ struct DeviceScratch {
     u_w_vec: Vector3<f64>,
     d_w: f64,
     uu_w: f64,
+    /// On a flexible node: the node's elastic rotation (node → body) and
+    /// the velocity-product part of its angular acceleration (body
+    /// components), eq. (R16); the columns `N_ω` are in `Workspace::dev_cols`.
+    r_el: Matrix3<f64>,
+    zeta_n: Vector3<f64>,
 }
 
 /// Preallocated scratch space of the recursive formulation for one model.
@@ -100,6 +160,12 @@ pub struct Workspace {
     pub devices: Vec<MotorTorques>,
     bodies: Vec<BodyScratch>,
     dev: Vec<DeviceScratch>,
+    flex: Vec<FlexScratch>,
+    /// Per body on a flexible parent's node: the columns `N_c,m` (child
+    /// frame) of the parent's modal rates in its velocity, eq. (R21).
+    node_cols: Vec<Vec<Vector6<f64>>>,
+    /// Per device on a flexible node: `N_ω,m` (body components), eq. (R16).
+    dev_cols: Vec<Vec<Vector3<f64>>>,
 }
 
 impl Workspace {
@@ -109,15 +175,39 @@ impl Workspace {
         check_supported(model)?;
         let layout = StateLayout::of(model);
         let mut bodies = vec![BodyScratch::default(); model.bodies.len()];
+        let mut flex = Vec::new();
         for (b, body) in bodies.iter_mut().zip(&model.bodies) {
             b.inertia = spatial_inertia(body.mass, &body.r_CB_B, &body.I_C_B);
+            if let Some(f) = &body.flex {
+                b.flex = Some(flex.len());
+                flex.push(FlexScratch::new(f));
+            }
         }
+        let mut node_cols = vec![Vec::new(); model.bodies.len()];
+        for (j, body) in model.bodies.iter().enumerate() {
+            if let (Some(p), Some(_)) = (body.parent, body.joint.parent_node) {
+                let fi = bodies[p].flex.expect("checked by check_supported");
+                bodies[j].parent_flex = Some(fi);
+                node_cols[j] = vec![Vector6::zeros(); flex[fi].nm];
+            }
+        }
+        let dev_cols = model
+            .devices
+            .iter()
+            .map(|d| match d.node {
+                Some(_) => vec![Vector3::zeros(); flex[bodies[d.body].flex.unwrap()].nm],
+                None => Vec::new(),
+            })
+            .collect();
         Ok(Workspace {
             layout,
             zdot: vec![0.0; layout.nz()],
             devices: vec![MotorTorques::default(); model.devices.len()],
             bodies,
             dev: vec![DeviceScratch::default(); model.devices.len()],
+            flex,
+            node_cols,
+            dev_cols,
         })
     }
 
@@ -185,14 +275,49 @@ pub fn accelerations(
         };
     }
 
-    // Pass 1, outward: kinematics, rigid-body inertia and bias, devices.
+    // Pass 1, outward: kinematics, rigid-body, particle and rotary inertia
+    // and bias, node motion of children on flexible nodes.
     for (j, body) in model.bodies.iter().enumerate() {
         let jt = &body.joint;
         let qj = &q[body.q_offset..body.q_offset + jt.nq];
         let uj = &u[body.u_offset..body.u_offset + jt.nu];
-        let (C_N_P, w_P) = match body.parent {
-            Some(p) => (ws.bodies[p].C_N_B, ws.bodies[p].omega),
-            None => (Matrix3::identity(), Vector3::zeros()),
+        // The carrier of F_{j-}: the parent body, or the node frame of a
+        // flexible parent (eq. (R21)): its orientation, angular velocity (in
+        // its own components) and the offset of F_{j-} from its origin.
+        let mut on_node = None;
+        let (C_N_P, w_P, r_FmP) = match body.parent {
+            Some(p) => {
+                let pb = &ws.bodies[p];
+                match (pb.flex, jt.parent_node) {
+                    (Some(fi), Some(k)) => {
+                        let f = model.bodies[p].flex.as_ref().unwrap();
+                        let fs = &mut ws.flex[fi];
+                        let eta = &q[f.q_offset..f.q_offset + f.n_modes];
+                        let eta_d = &u[f.u_offset..f.u_offset + f.n_modes];
+                        let nm = node_motion(
+                            f,
+                            k,
+                            eta,
+                            eta_d,
+                            &pb.omega,
+                            &mut fs.shape,
+                            &mut fs.shape_w,
+                        );
+                        let cols = &mut ws.node_cols[j];
+                        for m in 0..f.n_modes {
+                            cols[m] = join(&fs.shape_w[m], &fs.shape[m]);
+                        }
+                        on_node = Some(nm);
+                        (
+                            pb.C_N_B * nm.r_el,
+                            nm.r_el.transpose() * (pb.omega + nm.w_el),
+                            Vector3::zeros(),
+                        )
+                    }
+                    _ => (pb.C_N_B, pb.omega, jt.r_FmP_P),
+                }
+            }
+            None => (Matrix3::identity(), Vector3::zeros(), jt.r_FmP_P),
         };
         let b = &mut ws.bodies[j];
         hinge_motion(jt, qj, uj, &mut b.hinge);
@@ -200,7 +325,7 @@ pub fn accelerations(
         // Frames and offsets, eq. (R1).
         let C_B_Fm = jt.C_B_F * hm.C_Fm_F.transpose();
         let e = C_B_Fm * jt.C_P_Fm.transpose();
-        let d_B = e * (jt.r_FmP_P + jt.C_P_Fm * hm.r_FFm_Fm);
+        let d_B = e * (r_FmP + jt.C_P_Fm * hm.r_FFm_Fm);
         let e_B = -jt.r_FB_B;
         b.C_N_B = C_N_P * e.transpose();
         b.x = motion_transform(&e, &(d_B + e_B));
@@ -226,6 +351,20 @@ pub fn accelerations(
             + 2.0 * wp.cross(&v_rel)
             + w.cross(&w.cross(&e_B));
         b.zeta = join(&zeta_w, &zeta_v);
+        // On a flexible node, eq. (R21): compose with the node's motion
+        // relative to the parent's frame, X = X_nc X_Bn, N_c = X_nc N_n,
+        // ζ = ζ_rigid + X_nc ζ_n.
+        if let Some(nm) = on_node {
+            let rt = nm.r_el.transpose();
+            let x_nc = b.x;
+            b.x = x_nc * motion_transform(&rt, &(rt * nm.rho));
+            b.zeta += x_nc * join(&(rt * nm.zeta_w), &(rt * nm.zeta_v));
+            for c in ws.node_cols[j].iter_mut() {
+                let cw = Vector3::new(c[0], c[1], c[2]);
+                let cv = Vector3::new(c[3], c[4], c[5]);
+                *c = x_nc * join(&(rt * cw), &(rt * cv));
+            }
+        }
         // Rigid-body Newton–Euler bias minus applied forces, eq. (R4)–(R5).
         let m = body.mass;
         let c = body.r_CB_B;
@@ -252,8 +391,12 @@ pub fn accelerations(
                 b.u_vec[k] = qk;
             }
         }
+        if let (Some(fi), Some(fb)) = (b.flex, body.flex.as_ref()) {
+            let eta = &q[fb.q_offset..fb.q_offset + fb.n_modes];
+            let eta_d = &u[fb.u_offset..fb.u_offset + fb.n_modes];
+            flexible_body(fb, &mut ws.flex[fi], b, &g_B, eta, eta_d);
+        }
     }
-
     // Devices: gimbal and rotor leaves folded into their node, eq. (R10)–(R12).
     for (i, d) in model.devices.iter().enumerate() {
         let b = &mut ws.bodies[d.body];
@@ -268,7 +411,29 @@ pub fn accelerations(
         ds.s = s;
         ds.i_g = ss * d.i_gs + t * t.transpose() * d.i_gt + g * g.transpose() * d.i_gg;
         ds.i_w = ss * d.i_ws + (Matrix3::identity() - ss) * d.i_wt;
-        let w_b = b.omega;
+        // On a flexible node the device sees the node frame (its axes are
+        // fixed there): angular velocity `Rᵀ(ω_B + ω_el)`, eq. (R22).
+        let w_b = match (d.node, b.flex) {
+            (Some(k), Some(fi)) => {
+                let f = model.bodies[d.body].flex.as_ref().unwrap();
+                let fs = &mut ws.flex[fi];
+                let eta = &q[f.q_offset..f.q_offset + f.n_modes];
+                let eta_d = &u[f.u_offset..f.u_offset + f.n_modes];
+                let nm = node_motion(
+                    f,
+                    k,
+                    eta,
+                    eta_d,
+                    &b.omega,
+                    &mut fs.shape,
+                    &mut ws.dev_cols[i],
+                );
+                ds.r_el = nm.r_el;
+                ds.zeta_n = nm.zeta_w;
+                nm.r_el.transpose() * (b.omega + nm.w_el)
+            }
+            _ => b.omega,
+        };
         let w_g = w_b + g * gdot[i];
         let w_w = w_g + s * om[i];
         ds.p_g = w_g.cross(&(ds.i_g * w_g));
@@ -308,18 +473,49 @@ pub fn accelerations(
             let ia = ia_gA - ds.u_g_vec * ds.u_g_vec.transpose() / ds.d_g;
             (ia, pa_gA + ia * ds.zeta_g + ds.u_g_vec * (ds.uu_g / ds.d_g))
         };
-        // Massless leaves at the node: pure torques, eq. (R13).
+        // Massless leaves at the node: pure torques, eq. (R13); on a
+        // flexible node through the node's rotation, eq. (R22):
+        // α_n = Rᵀ(α_B + Σ N_ω,m η̈_m + ζ_n).
+        let (ia_g, pa_g) = match (d.node, b.flex) {
+            (Some(_), Some(fi)) => {
+                let r = ds.r_el;
+                let ia = r * ia_g * r.transpose();
+                let pa = r * pa_g + ia * ds.zeta_n;
+                let fs = &mut ws.flex[fi];
+                let cols = &ws.dev_cols[i];
+                let nm = fs.nm;
+                for m in 0..nm {
+                    let icm = ia * cols[m];
+                    let mut top = fs.bm[m].fixed_rows_mut::<3>(0);
+                    top += icm;
+                    fs.pe[m] += cols[m].dot(&pa);
+                    for n in 0..=m {
+                        fs.c[m * nm + n] += cols[n].dot(&icm);
+                    }
+                }
+                (ia, pa)
+            }
+            _ => (ia_g, pa_g),
+        };
         let mut blk = b.ia.fixed_view_mut::<3, 3>(0, 0);
         blk += ia_g;
         let mut top = b.pa.fixed_rows_mut::<3>(0);
         top += pa_g;
     }
 
-    // Pass 2, inward: articulated inertias, eq. (R6)–(R7).
+    // Pass 2, inward: modal condensation, articulated inertias, eq. (R6)–(R7),
+    // (R20)–(R21).
     for j in (0..model.bodies.len()).rev() {
         let body = &model.bodies[j];
         let nuj = body.joint.nu;
         let b = &mut ws.bodies[j];
+        if let (Some(fi), Some(fb)) = (b.flex, body.flex.as_ref()) {
+            condense(&mut ws.flex[fi], b).map_err(|m| {
+                DynamicsError::MassMatrixNotPositiveDefinite {
+                    pivot: fb.u_offset + m,
+                }
+            })?;
+        }
         b.u_mat = b.ia * b.s;
         let mut dm = b.s.transpose() * b.u_mat;
         for k in nuj..6 {
@@ -338,8 +534,25 @@ pub fn accelerations(
         let ia = b.ia - b.u_mat * b.d_inv * b.u_mat.transpose();
         let pa = b.pa + ia * b.zeta + b.u_mat * (b.d_inv * b.u_vec);
         if let Some(p) = body.parent {
-            let xt = b.x.transpose();
-            let ia_p = xt * ia * b.x;
+            let x = b.x;
+            let xt = x.transpose();
+            // On a flexible node, the parent's modal rows and columns too,
+            // eq. (R21): 𝕄_rη,m += Xᵀ I^a N_m, 𝕄_ηη,mn += N_mᵀ I^a N_n,
+            // p_η,m += N_m·p^a.
+            if let Some(fi) = b.parent_flex {
+                let cols = &ws.node_cols[j];
+                let fs = &mut ws.flex[fi];
+                let nm = fs.nm;
+                for m in 0..nm {
+                    let icm = ia * cols[m];
+                    fs.bm[m] += xt * icm;
+                    fs.pe[m] += cols[m].dot(&pa);
+                    for n in 0..=m {
+                        fs.c[m * nm + n] += cols[n].dot(&icm);
+                    }
+                }
+            }
+            let ia_p = xt * ia * x;
             let pa_p = xt * pa;
             let pb = &mut ws.bodies[p];
             pb.ia += ia_p;
@@ -347,14 +560,21 @@ pub fn accelerations(
         }
     }
 
-    // Pass 3, outward: accelerations, eq. (R9).
+    // Pass 3, outward: accelerations, eq. (R9), (R23).
     for (j, body) in model.bodies.iter().enumerate() {
         let a_p = match body.parent {
             Some(p) => ws.bodies[p].acc,
             None => Vector6::zeros(),
         };
         let b = &mut ws.bodies[j];
-        let a1 = b.x * a_p + b.zeta;
+        let mut a1 = b.x * a_p + b.zeta;
+        if let (Some(p), Some(_)) = (body.parent, b.parent_flex) {
+            // The parent's modal accelerations move the node, eq. (R23).
+            let f = model.bodies[p].flex.as_ref().unwrap();
+            for (m, c) in ws.node_cols[j].iter().enumerate() {
+                a1 += c * ws.zdot[f.u_offset + m];
+            }
+        }
         let ud = b.d_inv * (b.u_vec - b.u_mat.transpose() * a1);
         let nuj = body.joint.nu;
         let mut a = a1;
@@ -363,11 +583,28 @@ pub fn accelerations(
             ws.zdot[body.u_offset + k] = ud[k];
         }
         b.acc = a;
+        if let (Some(fi), Some(fb)) = (b.flex, body.flex.as_ref()) {
+            // η̈ = 𝕄_ηη⁻¹ (Q_η − p_η − 𝕄_rηᵀ a), eq. (R23).
+            let fs = &ws.flex[fi];
+            for m in 0..fs.nm {
+                ws.zdot[fb.u_offset + m] = fs.y0[m] - fs.y[m].dot(&a);
+            }
+        }
     }
     // Devices, eq. (R12)–(R13); required torques of kinematic channels.
     for (i, d) in model.devices.iter().enumerate() {
         let ds = &ws.dev[i];
-        let al_b = ang(&ws.bodies[d.body].acc);
+        let al_b = match (d.node, &model.bodies[d.body].flex) {
+            // The node's angular acceleration in its own frame, eq. (R22).
+            (Some(_), Some(f)) => {
+                let mut al = ang(&ws.bodies[d.body].acc) + ds.zeta_n;
+                for (m, c) in ws.dev_cols[i].iter().enumerate() {
+                    al += c * ws.zdot[f.u_offset + m];
+                }
+                ds.r_el.transpose() * al
+            }
+            _ => ang(&ws.bodies[d.body].acc),
+        };
         let a1_g = al_b + ds.zeta_g;
         let gdd = if d.gimbal.is_kinematic() {
             0.0
@@ -393,6 +630,118 @@ pub fn accelerations(
         if d.wheel.is_kinematic() {
             t.u_s = ds.s.dot(&f_w);
         }
+    }
+    Ok(())
+}
+
+/// Adds a flexible body's particle and rotary-inertia terms to its rigid
+/// `M`, `p` (`b.ia`, `b.pa`) and fills its modal blocks, eq. (R17)–(R19):
+/// with `J_k = [−ρ̃_k  1  ρ_k,η]` the map from `[a; η̈]` to the particle's
+/// acceleration and `b_k` its velocity-product part less gravity,
+/// `𝕄 += Σ m_k J_kᵀ J_k`, `p += Σ m_k J_kᵀ b_k`.
+fn flexible_body(
+    f: &FlexBody,
+    fs: &mut FlexScratch,
+    b: &mut BodyScratch,
+    g_B: &Vector3<f64>,
+    eta: &[f64],
+    eta_d: &[f64],
+) {
+    let nm = fs.nm;
+    let w = b.omega;
+    for m in 0..nm {
+        fs.bm[m] = Vector6::zeros();
+        fs.pe[m] = 0.0;
+    }
+    fs.c.fill(0.0);
+    let mut msum = 0.0;
+    let mut s1 = Vector3::zeros();
+    let mut jm = Matrix3::zeros();
+    let mut pn = Vector3::zeros();
+    let mut pf = Vector3::zeros();
+    for p in &f.particles {
+        let (rho, vel, beta) = point_kinematics(
+            f,
+            &p.r_PB_B,
+            &p.phi,
+            p.fs.as_ref(),
+            eta,
+            eta_d,
+            &mut fs.shape,
+        );
+        let pm = p.mass;
+        // Velocity-product acceleration less gravity, eq. (R17).
+        let bk = w.cross(&w.cross(&rho)) + w.cross(&vel) * 2.0 + beta - g_B;
+        msum += pm;
+        s1 += rho * pm;
+        jm += (Matrix3::identity() * rho.norm_squared() - rho * rho.transpose()) * pm;
+        pn += rho.cross(&bk) * pm;
+        pf += bk * pm;
+        for m in 0..nm {
+            let sh = fs.shape[m];
+            fs.bm[m] += join(&rho.cross(&sh), &sh) * pm;
+            fs.pe[m] += sh.dot(&bk) * pm;
+            for n in 0..=m {
+                fs.c[m * nm + n] += sh.dot(&fs.shape[n]) * pm;
+            }
+        }
+    }
+    // Rotary inertia fixed in B, eq. (R18): h = I_r ω + Σ (IΨ)_m η̇_m.
+    let mut h = fs.i_r * w;
+    for m in 0..nm {
+        h += fs.i_psi[m] * eta_d[m];
+        let mut top = fs.bm[m].fixed_rows_mut::<3>(0);
+        top += fs.i_psi[m];
+        for n in 0..=m {
+            fs.c[m * nm + n] += fs.psi_i_psi[m * nm + n];
+        }
+    }
+    pn += w.cross(&h);
+    let sx = skew(&s1);
+    let mut blk = b.ia.fixed_view_mut::<3, 3>(0, 0);
+    blk += jm + fs.i_r;
+    let mut blk = b.ia.fixed_view_mut::<3, 3>(0, 3);
+    blk += sx;
+    let mut blk = b.ia.fixed_view_mut::<3, 3>(3, 0);
+    blk += sx.transpose();
+    let mut blk = b.ia.fixed_view_mut::<3, 3>(3, 3);
+    blk += Matrix3::identity() * msum;
+    b.pa += join(&pn, &pf);
+    // Modal stiffness and damping, eq. (R19).
+    for m in 0..nm {
+        let mut qm = 0.0;
+        for n in 0..nm {
+            qm -= f.stiffness[(m, n)] * eta[n] + f.damping[(m, n)] * eta_d[n];
+        }
+        fs.qe[m] = qm;
+    }
+}
+
+/// Eliminates a flexible body's modal accelerations from its articulated
+/// equations, eq. (R20): `Y = 𝕄_ηη⁻¹ 𝕄_rηᵀ`, `y0 = 𝕄_ηη⁻¹ (Q_η − p_η)`,
+/// `I^A ← I^A − 𝕄_rη Y`, `p^A ← p^A + 𝕄_rη y0`. `Err(m)`: the modal block
+/// is not positive definite at pivot `m`.
+fn condense(fs: &mut FlexScratch, b: &mut BodyScratch) -> Result<(), usize> {
+    let nm = fs.nm;
+    cholesky_in_place(&mut fs.c, nm)?;
+    for m in 0..nm {
+        fs.y0[m] = fs.qe[m] - fs.pe[m];
+    }
+    cholesky_solve(&fs.c, nm, &mut fs.y0);
+    // Y column by column (one per spatial component), with `pe` as the
+    // right-hand side buffer (its values are consumed above).
+    for r in 0..6 {
+        for m in 0..nm {
+            fs.pe[m] = fs.bm[m][r];
+        }
+        cholesky_solve(&fs.c, nm, &mut fs.pe);
+        for m in 0..nm {
+            fs.y[m][r] = fs.pe[m];
+        }
+    }
+    for m in 0..nm {
+        b.ia -= fs.bm[m] * fs.y[m].transpose();
+        b.pa += fs.bm[m] * fs.y0[m];
     }
     Ok(())
 }

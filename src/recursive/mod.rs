@@ -19,6 +19,7 @@
 //! [`derivative`] with the signatures of their `dynamics` counterparts.
 
 mod aba;
+mod flex;
 mod spatial;
 mod support;
 

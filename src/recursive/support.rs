@@ -1,17 +1,23 @@
-//! Which models the recursion handles: rigid bodies on hinges of every kind,
-//! VSCMGs on any body. Anything else (a flexible body, or any model content
-//! this module was not written for) is refused rather than silently ignored.
+//! Which models the recursion handles: rigid and particle-based flexible
+//! bodies on hinges of every kind, hinges and VSCMGs on flexible nodes,
+//! VSCMGs on any body. Anything else is refused rather than silently
+//! ignored.
 //!
-//! The check is structural and conservative: the state layout used by
-//! `dynamics::derivative` must be exactly the one of rigid bodies and devices,
-//! the hinge coordinates and speeds must be numbered consecutively, and the
-//! model, body, hinge and device records must carry no field beyond those
-//! this formulation reads or knows to be irrelevant (a new field, such as
-//! modal data of a flexible body, makes the model unsupported until this
-//! module handles it).
+//! The check is structural and conservative, and explicit: every record the
+//! recursion reads (model, body, hinge, device, flexible body, particle,
+//! node) is destructured here **field by field, without `..`**, so a field
+//! added to one of them does not compile until this module says what it does
+//! with it (reads it, ignores it for a stated reason, or refuses a model that
+//! uses it). On top of that, the state layout used by `dynamics::derivative`
+//! must be exactly hinge coordinates body by body, then modal coordinates
+//! body by body, then the devices; a flexible body must carry its mass as
+//! particles with consistent dimensions, and its stored rotary invariants
+//! must be those of its particles.
 
+use super::flex::rotary_invariants;
 use crate::dynamics::StateLayout;
-use crate::model::Model;
+use crate::flex::body::{FlexBody, FlexNode, Particle};
+use crate::model::{Body, Device, Joint, Model};
 use std::fmt;
 
 /// Why a model cannot be run by the recursive formulation.
@@ -32,161 +38,276 @@ impl fmt::Display for Unsupported {
 
 impl std::error::Error for Unsupported {}
 
-const MODEL_FIELDS: &[&str] = &[
-    "name",
-    "description",
-    "bodies",
-    "devices",
-    "gravity",
-    "nq",
-    "nu",
-    "simulation",
-    "solver",
-    "spec",
-];
-const BODY_FIELDS: &[&str] = &[
-    "name",
-    "parent",
-    "mass",
-    "r_CB_B",
-    "I_C_B",
-    "joint",
-    "q_offset",
-    "u_offset",
-    "support",
-    "external_load",
-    "devices",
-    "file_index",
-];
-const JOINT_FIELDS: &[&str] = &[
-    "kind",
-    "axis",
-    "axis2",
-    "axis3",
-    "r_FmP_P",
-    "q_P_Fm",
-    "C_P_Fm",
-    "r_FB_B",
-    "q_B_F",
-    "C_B_F",
-    "nq",
-    "nu",
-    "q0",
-    "u0",
-    "stiffness",
-    "rest",
-    "damping",
-    "actuated",
-];
-const DEVICE_FIELDS: &[&str] = &[
-    "name",
-    "body",
-    "r_NB_B",
-    "g_B",
-    "s0_B",
-    "t0_B",
-    "mass",
-    "i_gs",
-    "i_gt",
-    "i_gg",
-    "i_ws",
-    "i_wt",
-    "j_s",
-    "j_t",
-    "j_g",
-    "gamma0",
-    "gamma_dot0",
-    "omega0",
-    "kind",
-    "drive",
-    "gimbal",
-    "wheel",
-    "servo",
-];
-
-/// Top-level fields of a struct, read from its pretty `Debug` output (the
-/// lines indented by exactly one level): name and the start of the value.
-fn debug_fields<T: fmt::Debug>(v: &T) -> Vec<(String, String)> {
-    format!("{v:#?}")
-        .lines()
-        .filter_map(|l| {
-            let rest = l.strip_prefix("    ")?;
-            let (name, value) = rest.split_once(':')?;
-            let ident =
-                !name.is_empty() && name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
-            let value = value.trim().trim_end_matches(',');
-            ident.then(|| (name.to_string(), value.to_string()))
-        })
-        .collect()
-}
-
-/// Refuses a field not in `known` unless it holds no data (`None` or an
-/// empty list: e.g. the modal data of a body that is rigid, or the node of a
-/// flexible body a hinge or device does not sit on).
-fn unknown<T: fmt::Debug>(what: &str, v: &T, known: &[&str]) -> Result<(), Unsupported> {
-    let extra: Vec<String> = debug_fields(v)
-        .into_iter()
-        .filter(|(f, value)| !known.contains(&f.as_str()) && value != "None" && value != "[]")
-        .map(|(f, _)| f)
-        .collect();
-    if extra.is_empty() {
-        Ok(())
-    } else {
-        Err(Unsupported {
-            reason: format!(
-                "{what} has data it does not handle: {} (flexible bodies are not implemented in the recursion yet)",
-                extra.join(", ")
-            ),
-        })
-    }
+fn refuse<T>(reason: String) -> Result<T, Unsupported> {
+    Err(Unsupported { reason })
 }
 
 /// `Ok` when every part of `model` is one the recursion implements.
 pub fn check_supported(model: &Model) -> Result<(), Unsupported> {
-    // The model's own Debug output contains its spec; only its top-level
-    // fields matter here.
-    unknown("the model", model, MODEL_FIELDS)?;
-    let mut nq = 0;
-    let mut nu = 0;
-    for (j, b) in model.bodies.iter().enumerate() {
-        unknown(&format!("body {} ({})", j, b.name), b, BODY_FIELDS)?;
-        unknown(&format!("the hinge of {}", b.name), &b.joint, JOINT_FIELDS)?;
-        if b.parent.is_some_and(|p| p >= j) {
-            return Err(Unsupported {
-                reason: format!("body {} is numbered before its parent", b.name),
-            });
+    let Model {
+        name: _,
+        description: _,
+        bodies,
+        devices,
+        gravity: _,
+        nq,
+        nu,
+        // Output span and integrator settings; the spec the model was built
+        // from (its content is in the built fields read here).
+        simulation: _,
+        solver: _,
+        spec: _,
+    } = model;
+    let (mut hq, mut hu) = (0, 0);
+    for (j, b) in bodies.iter().enumerate() {
+        let Body {
+            name,
+            parent,
+            mass: _,
+            r_CB_B: _,
+            I_C_B: _,
+            joint,
+            q_offset,
+            u_offset,
+            // Kane-method bookkeeping of the global engine (which speeds move
+            // the body); the recursion follows `parent` instead.
+            support: _,
+            external_load: _,
+            // Read through `Device::body`.
+            devices: _,
+            file_index: _,
+            flex: _,
+        } = b;
+        if parent.is_some_and(|p| p >= j) {
+            return refuse(format!("body {name} is numbered before its parent"));
         }
-        if b.q_offset != nq || b.u_offset != nu {
-            return Err(Unsupported {
-                reason: format!(
-                    "the coordinates of {} are not numbered consecutively by hinge (extra coordinates between hinges)",
+        if *q_offset != hq || *u_offset != hu {
+            return refuse(format!(
+                "the coordinates of {name} are not numbered consecutively by hinge (extra coordinates between hinges)"
+            ));
+        }
+        check_joint(model, b, joint)?;
+        hq += joint.nq;
+        hu += joint.nu;
+    }
+    // Modal coordinates follow all hinge coordinates, body by body.
+    let (mut mq, mut mu) = (hq, hu);
+    for (j, b) in bodies.iter().enumerate() {
+        if let Some(f) = &b.flex {
+            check_flex(&format!("body {} ({})", j, b.name), f)?;
+            if f.q_offset != mq || f.u_offset != mu {
+                return refuse(format!(
+                    "the modal coordinates of {} are not where the recursion expects them (after all hinges, body by body)",
                     b.name
-                ),
-            });
+                ));
+            }
+            mq += f.n_modes;
+            mu += f.n_modes;
         }
-        nq += b.joint.nq;
-        nu += b.joint.nu;
     }
-    if nq != model.nq || nu != model.nu {
-        return Err(Unsupported {
-            reason: format!(
-                "the model has {} coordinates and {} speeds, its hinges {nq} and {nu} (coordinates other than hinge coordinates)",
-                model.nq, model.nu
-            ),
-        });
+    if mq != *nq || mu != *nu {
+        return refuse(format!(
+            "the model has {nq} coordinates and {nu} speeds, its hinges and modes {mq} and {mu} (coordinates other than hinge and modal coordinates)"
+        ));
     }
-    for d in &model.devices {
-        unknown(&format!("device {}", d.name), d, DEVICE_FIELDS)?;
+    for d in devices {
+        check_device(model, d)?;
     }
     let l = StateLayout::of(model);
-    let expected = nq + nu + 3 * model.devices.len() + 1;
+    let expected = mq + mu + 3 * devices.len() + 1;
     if l.len() != expected {
-        return Err(Unsupported {
-            reason: format!(
-                "the state has {} entries, rigid bodies and devices account for {expected}",
-                l.len()
-            ),
-        });
+        return refuse(format!(
+            "the state has {} entries, bodies, modes and devices account for {expected}",
+            l.len()
+        ));
+    }
+    Ok(())
+}
+
+fn check_joint(model: &Model, b: &Body, j: &Joint) -> Result<(), Unsupported> {
+    let Joint {
+        // Read through `hinge_motion` (kind, axes, nq, nu).
+        kind: _,
+        axis: _,
+        axis2: _,
+        axis3: _,
+        r_FmP_P: _,
+        // The matrices are read; the quaternions are the same rotations.
+        q_P_Fm: _,
+        C_P_Fm: _,
+        r_FB_B: _,
+        q_B_F: _,
+        C_B_F: _,
+        nq: _,
+        nu: _,
+        // Initial state (in `State::initial`).
+        q0: _,
+        u0: _,
+        stiffness,
+        rest: _,
+        damping,
+        actuated: _,
+        parent_node,
+    } = j;
+    if stiffness.len() < j.nu || damping.len() < j.nu {
+        return refuse(format!(
+            "the hinge of {} has fewer spring or damper values than speeds",
+            b.name
+        ));
+    }
+    if let Some(k) = parent_node {
+        let Some(f) = b.parent.and_then(|p| model.bodies[p].flex.as_ref()) else {
+            return refuse(format!(
+                "the hinge of {} sits on a node of a parent that is not flexible",
+                b.name
+            ));
+        };
+        if *k >= f.nodes.len() {
+            return refuse(format!(
+                "the hinge of {} names node {k}, which does not exist",
+                b.name
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn check_device(model: &Model, d: &Device) -> Result<(), Unsupported> {
+    let Device {
+        name,
+        body,
+        // The mass is in the body's (or a node particle's) mass properties.
+        r_NB_B: _,
+        g_B: _,
+        s0_B: _,
+        t0_B: _,
+        mass: _,
+        i_gs: _,
+        i_gt: _,
+        i_gg: _,
+        i_ws: _,
+        i_wt: _,
+        j_s: _,
+        j_t: _,
+        j_g: _,
+        // Initial state.
+        gamma0: _,
+        gamma_dot0: _,
+        omega0: _,
+        // Kind and drive are expressed by the two channels.
+        kind: _,
+        drive: _,
+        gimbal: _,
+        wheel: _,
+        servo: _,
+        node,
+    } = d;
+    if *body >= model.bodies.len() {
+        return refuse(format!("device {name} sits on a body that does not exist"));
+    }
+    if let Some(k) = node {
+        match &model.bodies[*body].flex {
+            Some(f) if *k < f.nodes.len() => {}
+            _ => {
+                return refuse(format!(
+                    "device {name} sits on node {k}, which is not a node of a flexible body"
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A flexible body given by particles, as `docs/derivation.md` §10 and
+/// `docs/recursive.md` §5 describe it.
+fn check_flex(what: &str, f: &FlexBody) -> Result<(), Unsupported> {
+    let FlexBody {
+        n_modes,
+        particles,
+        nodes,
+        stiffness,
+        damping,
+        // Reporting (and damping ratios at build time): the dynamics take
+        // the modal mass from the particles.
+        modal_mass: _,
+        omega: _,
+        // Sensors are observed, not part of the dynamics.
+        sensors: _,
+        // Initial state.
+        eta0: _,
+        eta_dot0: _,
+        geometric_stiffening: _,
+        fs_axis: _,
+        q_offset: _,
+        u_offset: _,
+        rot_inertia,
+        rot_psi,
+        rot_psi_psi,
+        // A field added to `FlexBody` must be named above (and handled) for
+        // this to compile: e.g. precomputed SID-style invariants without
+        // particles are not read by the recursion, so such a body must be
+        // refused here.
+    } = f;
+    let nm = *n_modes;
+    if particles.is_empty() && (nm > 0 || rot_inertia.amax() > 0.0) {
+        return refuse(format!(
+            "{what} is flexible without particles (its mass data are not given as particles, which the recursion reads)"
+        ));
+    }
+    let square = |m: &nalgebra::DMatrix<f64>| m.nrows() == nm && m.ncols() == nm;
+    if !square(stiffness) || !square(damping) {
+        return refuse(format!(
+            "{what}: modal stiffness or damping is not {nm}×{nm}"
+        ));
+    }
+    for p in particles {
+        let Particle {
+            r_PB_B: _,
+            mass: _,
+            I_B: _,
+            phi,
+            psi,
+            fs,
+        } = p;
+        if phi.len() != nm || psi.len() != nm || fs.as_ref().is_some_and(|g| !square(g)) {
+            return refuse(format!(
+                "{what}: a particle's shapes do not have {nm} modes"
+            ));
+        }
+    }
+    for n in nodes {
+        let FlexNode {
+            name,
+            r_NB_B: _,
+            phi,
+            psi,
+            fs,
+        } = n;
+        if phi.len() != nm || psi.len() != nm || fs.as_ref().is_some_and(|g| !square(g)) {
+            return refuse(format!(
+                "{what}: node {name}'s shapes do not have {nm} modes"
+            ));
+        }
+    }
+    // The recursion uses the rotary invariants of the particles; stored
+    // invariants that differ mean rotary inertia the particles do not carry.
+    let (i_r, i_psi, psi_i_psi) = rotary_invariants(f);
+    let scale = 1.0 + i_r.amax();
+    let mut dev = (i_r - rot_inertia).amax();
+    if rot_psi.len() != nm || rot_psi_psi.nrows() != nm || rot_psi_psi.ncols() != nm {
+        dev = f64::INFINITY;
+    } else {
+        for m in 0..nm {
+            dev = dev.max((i_psi[m] - rot_psi[m]).amax());
+            for n in 0..nm {
+                dev = dev.max((psi_i_psi[m * nm + n] - rot_psi_psi[(m, n)]).abs());
+            }
+        }
+    }
+    if !(dev <= 1e-9 * scale) {
+        return refuse(format!(
+            "{what}: its rotary-inertia invariants are not those of its particles"
+        ));
     }
     Ok(())
 }
@@ -194,48 +315,58 @@ pub fn check_supported(model: &Model) -> Result<(), Unsupported> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{DMatrix, Matrix3, Vector3};
 
-    #[derive(Debug)]
-    #[allow(dead_code)]
-    struct Outer {
-        a: f64,
-        inner: Inner,
-        b_c: Vec<f64>,
-        absent: Option<Inner>,
-    }
-    #[derive(Debug)]
-    #[allow(dead_code)]
-    struct Inner {
-        hidden: f64,
-    }
-
-    /// Only the top-level fields are read; a field the list does not know is
-    /// reported by name unless it holds no data.
-    #[test]
-    fn field_names_from_debug() {
-        let mut o = Outer {
-            a: 1.0,
-            inner: Inner { hidden: 2.0 },
-            b_c: vec![1.0, 2.0],
-            absent: None,
+    fn body() -> FlexBody {
+        let mut f = FlexBody {
+            n_modes: 1,
+            particles: vec![Particle {
+                r_PB_B: Vector3::new(1.0, 0.0, 0.0),
+                mass: 2.0,
+                I_B: Matrix3::identity() * 0.1,
+                phi: vec![Vector3::new(0.0, 1.0, 0.0)],
+                psi: vec![Vector3::new(0.0, 0.0, 1.0)],
+                fs: None,
+            }],
+            nodes: Vec::new(),
+            stiffness: DMatrix::identity(1, 1),
+            damping: DMatrix::zeros(1, 1),
+            modal_mass: DMatrix::zeros(1, 1),
+            omega: vec![1.0],
+            sensors: Vec::new(),
+            eta0: vec![0.0],
+            eta_dot0: vec![0.0],
+            geometric_stiffening: false,
+            fs_axis: Vector3::x(),
+            q_offset: 0,
+            u_offset: 0,
+            rot_inertia: Matrix3::zeros(),
+            rot_psi: Vec::new(),
+            rot_psi_psi: DMatrix::zeros(1, 1),
         };
-        let names: Vec<String> = debug_fields(&o).into_iter().map(|f| f.0).collect();
-        assert_eq!(names, vec!["a", "inner", "b_c", "absent"]);
-        let e = unknown("o", &o, &["a", "inner"]).unwrap_err();
-        assert_eq!(
-            e.reason
-                .split(':')
-                .nth(1)
-                .unwrap()
-                .split('(')
-                .next()
-                .unwrap()
-                .trim(),
-            "b_c"
-        );
-        assert!(unknown("o", &o, &["a", "inner", "b_c"]).is_ok());
-        o.absent = Some(Inner { hidden: 1.0 });
-        let e = unknown("o", &o, &["a", "inner", "b_c"]).unwrap_err();
-        assert!(e.reason.contains("absent"), "{}", e.reason);
+        f.finish();
+        f
+    }
+
+    /// A particle body is accepted; one without particles (mass data given
+    /// otherwise), with mismatched dimensions, or with rotary invariants its
+    /// particles do not have, is refused with the reason.
+    #[test]
+    fn flexible_bodies_without_consistent_particles_are_refused() {
+        assert!(check_flex("b", &body()).is_ok());
+        let mut f = body();
+        f.particles.clear();
+        let e = check_flex("b", &f).unwrap_err();
+        assert!(e.reason.contains("without particles"), "{}", e.reason);
+        let mut f = body();
+        f.rot_inertia[(0, 0)] += 1.0;
+        let e = check_flex("b", &f).unwrap_err();
+        assert!(e.reason.contains("rotary"), "{}", e.reason);
+        let mut f = body();
+        f.particles[0].phi.push(Vector3::zeros());
+        assert!(check_flex("b", &f).is_err());
+        let mut f = body();
+        f.stiffness = DMatrix::identity(2, 2);
+        assert!(check_flex("b", &f).is_err());
     }
 }
