@@ -99,15 +99,13 @@ fn tree8_recursive_and_global_trajectories_agree_over_2_s() {
     assert_eq!(sims[0].state, snap.state);
 }
 
-/// (b) `recursive` on a model with flexible bodies is refused with the body.
+/// (b) `recursive` runs a model with flexible bodies (docs/recursive.md §5);
+/// `global` and `auto` (few bodies) run it with the global formulation.
 #[test]
-fn recursive_is_refused_for_the_flexible_model() {
+fn recursive_runs_the_flexible_model() {
     let m = Model::from_file(&model_path("bus_4vscmg_flex_arrays.toml")).unwrap();
-    let e = Simulation::try_new(with_formulation(&m, Formulation::Recursive))
-        .expect_err("a flexible model must be refused by the recursive formulation");
-    assert!(e.contains("solver.formulation = \"recursive\""), "{e}");
-    assert!(e.contains("array_left") && e.contains("flex"), "{e}");
-    // `global` and `auto` run it (with the global formulation).
+    let s = Simulation::try_new(with_formulation(&m, Formulation::Recursive)).unwrap();
+    assert_eq!(s.formulation_in_use(), "recursive");
     for f in [Formulation::Global, Formulation::Auto] {
         let s = Simulation::try_new(with_formulation(&m, f)).unwrap();
         assert_eq!(s.formulation_in_use(), "global");

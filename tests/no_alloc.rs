@@ -86,3 +86,38 @@ fn stepping_path_does_not_allocate() {
         }
     }
 }
+
+/// The recursive formulation's derivative allocates nothing after
+/// `recursive::Workspace::new`, for rigid and flexible models (particles,
+/// modal condensation, hinges and VSCMGs on flexible nodes) in every drive
+/// mode, at a state with non-zero modal coordinates and rates.
+#[test]
+fn recursive_derivative_does_not_allocate() {
+    use gyroflex::dynamics::{Inputs, State, StateLayout};
+    use gyroflex::model::schema::DriveMode;
+    use gyroflex::recursive;
+    for name in ["tree8_all_hinges", "tree8_flexible", "space_robot"] {
+        for drive in [DriveMode::Torque, DriveMode::Servo, DriveMode::Prescribed] {
+            let mut s = spec_named(name);
+            for d in &mut s.vscmgs {
+                d.drive = drive;
+            }
+            let m = build(&s);
+            let mut ws = recursive::Workspace::new(&m);
+            let inputs = Inputs::new(&m);
+            let l = StateLayout::of(&m);
+            let mut x = State::initial(&m).x;
+            for (k, v) in x[l.nq - 1..l.nq + l.nu].iter_mut().enumerate() {
+                *v += 0.01 * (k as f64 + 1.0);
+            }
+            let mut dx = vec![0.0; x.len()];
+            let n = allocations(|| {
+                recursive::derivative(&m, &mut ws, &inputs, &x, &mut dx).unwrap();
+            });
+            assert_eq!(n, 0, "{name} ({drive:?}): recursive derivative allocated");
+            // The counter sees this thread's allocations (the test can fail).
+            assert!(allocations(|| drop(recursive::Workspace::new(&m))) > 0);
+            assert!(dx.iter().all(|v| v.is_finite()));
+        }
+    }
+}

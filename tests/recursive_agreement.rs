@@ -396,7 +396,25 @@ const TRAJ_ROUNDOFF: f64 = 1e-10;
 #[test]
 fn tree8_trajectories_agree_over_20_s() {
     for drive in DRIVES {
-        let m = tree8(drive);
+        trajectories_agree(&tree8(drive), drive);
+    }
+}
+
+/// The same for the flexible tree and the flexible space robot: the modes
+/// (up to 97 Hz, `ω h ≤ 0.61` at 1 ms, inside RK4's stability region) are
+/// integrated by both formulations alike.
+#[test]
+fn flexible_trajectories_agree_over_20_s() {
+    for drive in DRIVES {
+        trajectories_agree(&tree8_flexible(drive), drive);
+        let m = build(&with_drive(spec_named("space_robot"), drive));
+        trajectories_agree(&m, drive);
+    }
+}
+
+fn trajectories_agree(m: &Model, drive: DriveMode) {
+    {
+        let m = m.clone();
         // The model's own inputs (zero motor torques; servo and prescribed
         // commands hold the initial rates) plus small constant loads and
         // actuator torques, so that the 20 s motion stays bounded.
@@ -441,7 +459,8 @@ fn tree8_trajectories_agree_over_20_s() {
         let d_rec = err(&xg, &xr);
         let d_int = err(&xg, &xg2);
         println!(
-            "tree8 {drive:?} {SPAN} s: |x_rec − x_glob| = {d_rec:.2e}, RK4 error (1 ms vs 0.5 ms) = {d_int:.2e}"
+            "{} {drive:?} {SPAN} s: |x_rec − x_glob| = {d_rec:.2e}, RK4 error (1 ms vs 0.5 ms) = {d_int:.2e}",
+            m.name
         );
         assert!(
             d_rec <= d_int.max(TRAJ_ROUNDOFF),
