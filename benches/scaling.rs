@@ -1,13 +1,16 @@
 //! `cargo bench --bench scaling`: time of one state derivative of the
 //! global-matrix formulation (`gyroflex::dynamics::derivative`) and of the
 //! recursive one (`gyroflex::recursive::derivative`) for chains and binary
-//! trees of 1…256 rigid bodies (a free root, revolute hinges of alternating
-//! axes, one VSCMG on every body). Prints a Markdown table, the fitted
-//! exponents `t ∝ n^p` (least squares of log t against log n over n ≥ 16)
-//! and the crossover size, and writes the log–log plot `docs/scaling.svg`.
+//! trees of 1…256 bodies with one VSCMG on every body: rigid bodies (a free
+//! root, revolute hinges of alternating axes), and flexible bodies (the same
+//! hinges, each body a hub with a beam of 2 modes, children and the VSCMG on
+//! the beam's nodes). Prints a Markdown table per kind, the fitted exponents
+//! `t ∝ n^p` (least squares of log t against log n over n ≥ 16) and the
+//! crossover size, and writes the log–log plot `docs/scaling.svg`.
 //!
 //! Timing: each figure is the median over 15 batches, each batch long enough
-//! (≥ 20 ms) that timer resolution does not matter (as `benches/engine.rs`).
+//! (≥ 20 ms) that timer resolution does not matter (as `benches/engine.rs`);
+//! a derivative slower than 20 ms is one call per batch.
 
 use gyroflex::dynamics::{self, Inputs, State};
 use gyroflex::model::{load, Model};
@@ -47,15 +50,58 @@ fn model(n: usize, parent: impl Fn(usize) -> usize) -> Model {
         }
         let _ = write!(
             t,
-            "[[vscmg]]\nname = \"d{k}\"\nbody = \"b{k}\"\nposition = [0.0, 0.0, 0.1]\ngimbal_axis = [0.0, 0.0, 1.0]\nspin_axis = [1.0, 0.0, 0.0]\nmass = 1.0\nI_Gs = 0.002\nI_Gt = 0.002\nI_Gg = 0.003\nI_Ws = 0.01\nI_Wt = 0.006\ngamma0 = 0.2\ngamma_dot0 = 0.1\nOmega0 = 300.0\n"
+            "[[vscmg]]\nname = \"d{k}\"\nbody = \"b{k}\"\nposition = [0.0, 0.0, 0.1]\n{VSCMG}"
         );
     }
     let spec = load::parse_str(&t, load::Format::Toml, "<scaling>").unwrap();
     Model::from_spec(&spec).unwrap()
 }
 
-/// Seconds per derivative: (global, recursive).
-fn time_both(m: &Model) -> (f64, f64) {
+const VSCMG: &str = "gimbal_axis = [0.0, 0.0, 1.0]\nspin_axis = [1.0, 0.0, 0.0]\nmass = 1.0\nI_Gs = 0.002\nI_Gt = 0.002\nI_Gg = 0.003\nI_Ws = 0.01\nI_Wt = 0.006\ngamma0 = 0.2\ngamma_dot0 = 0.1\nOmega0 = 300.0\n";
+
+/// A model of `n` flexible bodies: body `k` is a 4 kg hub with a 0.6 m beam
+/// along its x axis (2 elements, 2 modes: 8 particles, geometric
+/// stiffening, 1 % damping); body `k ≥ 1` hangs by a revolute hinge about z
+/// or y in turn on `parent(k)`'s beam tip, or on its mid node `n1` when it
+/// is the parent's second child; every body's VSCMG sits on its own mid
+/// node.
+fn flex_model(n: usize, parent: impl Fn(usize) -> usize) -> Model {
+    let mut t = String::from("name = \"scaling_flex\"\ngravity = [0.0, 0.0, 0.0]\n");
+    let mut children = vec![0usize; n];
+    for k in 0..n {
+        let _ = write!(
+            t,
+            "[[body]]\nname = \"b{k}\"\nmass = 4.0\ncom = [0.05, 0.0, 0.0]\ninertia = [0.1, 0.12, 0.14]\n"
+        );
+        if k == 0 {
+            t.push_str(
+                "parent = \"ground\"\n[body.joint]\ntype = \"free\"\nu0 = [0.01, 0.0, 0.0, 0.01, -0.02, 0.03]\n",
+            );
+        } else {
+            let p = parent(k);
+            let node = if children[p] == 0 { "tip" } else { "n1" };
+            children[p] += 1;
+            let axis = ["[0.0, 0.0, 1.0]", "[0.0, 1.0, 0.0]"][k % 2];
+            let _ = write!(
+                t,
+                "parent = \"b{p}\"\n[body.joint]\ntype = \"revolute\"\naxis = {axis}\nparent_node = \"{node}\"\nq0 = [0.1]\nu0 = [0.05]\nstiffness = [10.0]\n"
+            );
+        }
+        t.push_str(
+            "[body.flex]\nbeam = { length = 0.6, EI_y = 2.0e3, EI_z = 3.0e3, EA = 1.0e7, GJ = 1.0e3, mass_per_length = 2.0, polar_inertia_per_length = 0.001, elements = 2, modes = 2 }\ndamping_ratio = [0.01]\neta0 = [0.001, -0.002]\n",
+        );
+        let _ = write!(
+            t,
+            "[[vscmg]]\nname = \"d{k}\"\nbody = \"b{k}\"\nnode = \"n1\"\n{VSCMG}"
+        );
+    }
+    let spec = load::parse_str(&t, load::Format::Toml, "<scaling_flex>").unwrap();
+    Model::from_spec(&spec).unwrap()
+}
+
+/// Seconds per derivative (global, recursive) and the largest difference of
+/// the two derivatives relative to the largest entry.
+fn time_both(m: &Model) -> (f64, f64, f64) {
     let x = State::initial(m).x;
     let inputs = Inputs::new(m);
     let mut dx = vec![0.0; x.len()];
@@ -64,12 +110,27 @@ fn time_both(m: &Model) -> (f64, f64) {
         dynamics::derivative(m, &mut gws, &inputs, black_box(&x), &mut dx).unwrap();
         black_box(&dx);
     });
+    let dx_global = dx.clone();
     let mut rws = recursive::Workspace::new(m);
     let tr = time_per_call(|| {
         recursive::derivative(m, &mut rws, &inputs, black_box(&x), &mut dx).unwrap();
         black_box(&dx);
     });
-    (tg, tr)
+    // The two timed computations are the same dynamics: they differ by
+    // round-off, which grows with the condition number of the mass matrix
+    // (~n⁴ for these chains: 4e7 at 32 flexible bodies); printed, and
+    // checked only against gross disagreement (a modelling error is O(1)).
+    let scale = dx_global.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let diff = dx_global
+        .iter()
+        .zip(&dx)
+        .fold(0.0f64, |a, (p, q)| a.max((p - q).abs()));
+    assert!(
+        diff <= 1e-3 * scale,
+        "{}: formulations differ by {diff:e}",
+        m.name
+    );
+    (tg, tr, diff / scale)
 }
 
 /// Least-squares slope of log t against log n over n ≥ 16.
@@ -88,39 +149,39 @@ fn exponent(t: &[f64]) -> f64 {
     sxy / sxx
 }
 
-/// Smallest size from which the recursive formulation is faster, by
-/// log–log interpolation between the measured sizes.
+/// Smallest size from which the recursive formulation is faster at every
+/// measured size, by log–log interpolation between the last size where it
+/// is not and the next.
 fn crossover(g: &[f64], r: &[f64]) -> String {
-    if r[0] < g[0] {
-        return format!("recursive faster at every size (from n = {})", SIZES[0]);
-    }
-    for i in 1..SIZES.len() {
-        if r[i] < g[i] {
-            // log(r/g) changes sign between i−1 and i.
-            let (a, b) = ((r[i - 1] / g[i - 1]).ln(), (r[i] / g[i]).ln());
-            let (la, lb) = ((SIZES[i - 1] as f64).ln(), (SIZES[i] as f64).ln());
+    match (0..SIZES.len()).rev().find(|&i| r[i] >= g[i]) {
+        None => format!("recursive faster at every size (from n = {})", SIZES[0]),
+        Some(i) if i + 1 == SIZES.len() => "none up to 256 bodies".into(),
+        Some(i) => {
+            // log(r/g) changes sign between i and i+1.
+            let (a, b) = ((r[i] / g[i]).ln(), (r[i + 1] / g[i + 1]).ln());
+            let (la, lb) = ((SIZES[i] as f64).ln(), (SIZES[i + 1] as f64).ln());
             let n = (la + (lb - la) * a / (a - b)).exp();
-            return format!(
-                "n ≈ {n:.0} bodies (between {} and {})",
-                SIZES[i - 1],
-                SIZES[i]
-            );
+            format!(
+                "n ≈ {n:.1} bodies (between {} and {})",
+                SIZES[i],
+                SIZES[i + 1]
+            )
         }
     }
-    "none up to 256 bodies".into()
 }
 
 /// A hand-written log–log plot of the four series.
-fn svg(series: &[(&str, &str, &str, &[f64])]) -> String {
-    let (w, h) = (640.0, 440.0);
-    let (l, r, t, b) = (70.0, 170.0, 20.0, 50.0);
+#[allow(clippy::type_complexity)]
+fn svg(series: &[(&str, &str, &str, f64, &[f64])]) -> String {
+    let (w, h) = (700.0, 440.0);
+    let (l, r, t, b) = (70.0, 200.0, 20.0, 50.0);
     let tmin = series
         .iter()
-        .flat_map(|s| s.3.iter())
+        .flat_map(|s| s.4.iter())
         .fold(f64::INFINITY, |a, &v| a.min(v));
     let tmax = series
         .iter()
-        .flat_map(|s| s.3.iter())
+        .flat_map(|s| s.4.iter())
         .fold(0.0f64, |a, &v| a.max(v));
     // Decades in µs.
     let y0 = (tmin * 1e6).log10().floor();
@@ -175,7 +236,7 @@ fn svg(series: &[(&str, &str, &str, &[f64])]) -> String {
         r#"<text transform="translate(16 {:.1}) rotate(-90)" text-anchor="middle">time per derivative [µs]</text>"#,
         t + (h - t - b) / 2.0
     );
-    for (k, (name, colour, dash, ts)) in series.iter().enumerate() {
+    for (k, (name, colour, dash, width, ts)) in series.iter().enumerate() {
         let pts: Vec<String> = SIZES
             .iter()
             .zip(ts.iter())
@@ -183,7 +244,7 @@ fn svg(series: &[(&str, &str, &str, &[f64])]) -> String {
             .collect();
         let _ = writeln!(
             o,
-            r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="2" stroke-dasharray="{dash}"/>"#,
+            r#"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="{width}" stroke-dasharray="{dash}"/>"#,
             pts.join(" ")
         );
         for p in &pts {
@@ -194,7 +255,7 @@ fn svg(series: &[(&str, &str, &str, &[f64])]) -> String {
         let lx = w - r + 12.0;
         let _ = writeln!(
             o,
-            r#"<line x1="{lx}" y1="{ly}" x2="{:.1}" y2="{ly}" stroke="{colour}" stroke-width="2" stroke-dasharray="{dash}"/><text x="{:.1}" y="{:.1}">{name}</text>"#,
+            r#"<line x1="{lx}" y1="{ly}" x2="{:.1}" y2="{ly}" stroke="{colour}" stroke-width="{width}" stroke-dasharray="{dash}"/><text x="{:.1}" y="{:.1}">{name}</text>"#,
             lx + 28.0,
             lx + 34.0,
             ly + 4.0
@@ -212,20 +273,29 @@ fn fmt_us(v: f64) -> String {
     }
 }
 
-fn main() {
+/// Times chains and trees of `make`'s bodies; prints the table, exponents
+/// and crossovers; returns (chain global, chain recursive, tree global, tree
+/// recursive).
+#[allow(clippy::type_complexity)]
+fn run(
+    title: &str,
+    make: fn(usize, &dyn Fn(usize) -> usize) -> Model,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
     let mut cg = Vec::new();
     let mut cr = Vec::new();
     let mut tg = Vec::new();
     let mut tr = Vec::new();
-    println!("| n | chain global µs | chain recursive µs | tree global µs | tree recursive µs |");
-    println!("|---|---|---|---|---|");
+    println!("{title}");
+    println!();
+    println!("| n | chain global µs | chain recursive µs | tree global µs | tree recursive µs | rel. Δẋ chain, tree |");
+    println!("|---|---|---|---|---|---|");
     for &n in &SIZES {
-        let chain = model(n, |k| k - 1);
-        let tree = model(n, |k| (k - 1) / 2);
-        let (a, b) = time_both(&chain);
-        let (c, d) = time_both(&tree);
+        let chain = make(n, &|k| k - 1);
+        let tree = make(n, &|k| (k - 1) / 2);
+        let (a, b, e1) = time_both(&chain);
+        let (c, d, e2) = time_both(&tree);
         println!(
-            "| {n} | {:.2} | {:.2} | {:.2} | {:.2} |",
+            "| {n} | {:.2} | {:.2} | {:.2} | {:.2} | {e1:.0e}, {e2:.0e} |",
             a * 1e6,
             b * 1e6,
             c * 1e6,
@@ -246,11 +316,49 @@ fn main() {
     );
     println!("Crossover, chain: {}", crossover(&cg, &cr));
     println!("Crossover, tree: {}", crossover(&tg, &tr));
+    println!();
+    (cg, cr, tg, tr)
+}
+
+fn main() {
+    let (cg, cr, tg, tr) = run("Rigid bodies, one VSCMG each", |n, p| model(n, p));
+    let (fcg, fcr, ftg, ftr) = run(
+        "Flexible bodies (2 modes each), one VSCMG each on a node",
+        |n, p| flex_model(n, p),
+    );
+    println!("Example models (models/*.toml, initial state, zero inputs)");
+    println!();
+    println!("| model | bodies | flexible | global µs | recursive µs |");
+    println!("|---|---|---|---|---|");
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("models");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    for p in files {
+        let m = Model::from_file(&p).unwrap();
+        let (g, r, _) = time_both(&m);
+        let nf = m.bodies.iter().filter(|b| b.flex.is_some()).count();
+        println!(
+            "| {} | {} | {nf} | {:.2} | {:.2} |",
+            m.name,
+            m.bodies.len(),
+            g * 1e6,
+            r * 1e6
+        );
+    }
+    println!();
     let plot = svg(&[
-        ("chain, global", "#c0392b", "none", &cg),
-        ("chain, recursive", "#2471a3", "none", &cr),
-        ("tree, global", "#c0392b", "6 4", &tg),
-        ("tree, recursive", "#2471a3", "6 4", &tr),
+        ("flex chain, global", "#c0392b", "none", 2.5, &fcg),
+        ("flex chain, rec.", "#2471a3", "none", 2.5, &fcr),
+        ("flex tree, global", "#c0392b", "6 4", 2.5, &ftg),
+        ("flex tree, rec.", "#2471a3", "6 4", 2.5, &ftr),
+        ("rigid chain, global", "#e6a09a", "none", 1.2, &cg),
+        ("rigid chain, rec.", "#93b8d6", "none", 1.2, &cr),
+        ("rigid tree, global", "#e6a09a", "6 4", 1.2, &tg),
+        ("rigid tree, rec.", "#93b8d6", "6 4", 1.2, &tr),
     ]);
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs/scaling.svg");
     std::fs::write(&path, plot).unwrap();

@@ -44,10 +44,17 @@ impl fmt::Display for SimError {
 
 impl std::error::Error for SimError {}
 
-/// Models with at least this many bodies run the recursive formulation
-/// under `formulation = "auto"` (the measured crossover of the derivative
-/// cost, `docs/recursive.md` §7: chain ≈ 14, tree ≈ 19 bodies).
+/// Rigid models with at least this many bodies run the recursive
+/// formulation under `formulation = "auto"` (the measured crossover of the
+/// derivative cost, `docs/recursive.md` §7: rigid chain ≈ 14–17, tree ≈
+/// 15–19 bodies).
 pub const AUTO_RECURSIVE_MIN_BODIES: usize = 16;
+
+/// Models with a flexible body and at least this many bodies run the
+/// recursive formulation under `formulation = "auto"` (`docs/recursive.md`
+/// §7: the crossover of flexible chains is ≈ 2 bodies, of trees below 1; the
+/// flexible example models of 3–8 bodies are 5–25 % faster recursive).
+pub const AUTO_RECURSIVE_MIN_FLEX_BODIES: usize = 3;
 
 /// The system the integrators see: dynamics plus quaternion projection.
 struct Dynamics<'a> {
@@ -210,7 +217,7 @@ fn choose_formulation(
     match model.solver.formulation {
         Formulation::Global => Ok(None),
         Formulation::Recursive => recursive::Workspace::try_new(model).map(Some),
-        Formulation::Auto => Ok(if model.bodies.len() >= AUTO_RECURSIVE_MIN_BODIES {
+        Formulation::Auto => Ok(if model.bodies.len() >= auto_threshold(model) {
             recursive::Workspace::try_new(model).ok()
         } else {
             None
@@ -218,8 +225,22 @@ fn choose_formulation(
     }
 }
 
+/// The number of bodies from which `auto` picks the recursive formulation:
+/// [`AUTO_RECURSIVE_MIN_FLEX_BODIES`] for a model with a flexible body,
+/// [`AUTO_RECURSIVE_MIN_BODIES`] for a rigid one.
+fn auto_threshold(model: &Model) -> usize {
+    if model.bodies.iter().any(|b| b.flex.is_some()) {
+        AUTO_RECURSIVE_MIN_FLEX_BODIES
+    } else {
+        AUTO_RECURSIVE_MIN_BODIES
+    }
+}
+
 /// The formulation a simulation of `model` uses (`"global"` or
 /// `"recursive"`), or why `solver.formulation = "recursive"` is refused.
+/// `auto` picks the recursive one for rigid models from
+/// [`AUTO_RECURSIVE_MIN_BODIES`] bodies and for models with a flexible body
+/// from [`AUTO_RECURSIVE_MIN_FLEX_BODIES`] bodies, the global one below.
 pub fn formulation_for(model: &Model) -> Result<&'static str, recursive::Unsupported> {
     Ok(match choose_formulation(model)? {
         Some(_) => "recursive",

@@ -4,7 +4,7 @@
 
 use gyroflex::model::schema::Formulation;
 use gyroflex::model::{load, Model};
-use gyroflex::simulation::{Simulation, AUTO_RECURSIVE_MIN_BODIES};
+use gyroflex::simulation::{Simulation, AUTO_RECURSIVE_MIN_BODIES, AUTO_RECURSIVE_MIN_FLEX_BODIES};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -99,33 +99,47 @@ fn tree8_recursive_and_global_trajectories_agree_over_2_s() {
     assert_eq!(sims[0].state, snap.state);
 }
 
-/// (b) `recursive` runs a model with flexible bodies (docs/recursive.md §5);
-/// `global` and `auto` (few bodies) run it with the global formulation.
+/// (b) `recursive` runs a model with flexible bodies (docs/recursive.md §5),
+/// and so does `auto` from 3 bodies; `global` is obeyed.
 #[test]
 fn recursive_runs_the_flexible_model() {
     let m = Model::from_file(&model_path("bus_4vscmg_flex_arrays.toml")).unwrap();
-    let s = Simulation::try_new(with_formulation(&m, Formulation::Recursive)).unwrap();
-    assert_eq!(s.formulation_in_use(), "recursive");
-    for f in [Formulation::Global, Formulation::Auto] {
+    for (f, used) in [
+        (Formulation::Recursive, "recursive"),
+        (Formulation::Auto, "recursive"),
+        (Formulation::Global, "global"),
+    ] {
         let s = Simulation::try_new(with_formulation(&m, f)).unwrap();
-        assert_eq!(s.formulation_in_use(), "global");
+        assert_eq!(s.formulation_in_use(), used, "{f:?}");
     }
 }
 
-/// (c) `auto`: the example models (1–8 bodies, or flexible) run global, a
-/// 20-body rigid chain recursive; the threshold is 16 bodies.
+/// (c) `auto`: the rigid example models (1–8 bodies) run global, the
+/// flexible ones (3–8 bodies) recursive, a 20-body rigid chain recursive;
+/// the thresholds are 16 bodies (rigid) and 3 bodies (with a flexible body).
 #[test]
 fn auto_chooses_by_size_and_support() {
     assert_eq!(AUTO_RECURSIVE_MIN_BODIES, 16);
-    let mut n = 0;
+    assert_eq!(AUTO_RECURSIVE_MIN_FLEX_BODIES, 3);
+    let (mut rigid, mut flexible) = (0, 0);
     for p in gyroflex::examples::example_model_files() {
         let m = Model::from_file(&p).unwrap();
         assert_eq!(m.solver.formulation, Formulation::Auto, "{}", p.display());
+        let flex = m.bodies.iter().any(|b| b.flex.is_some());
+        let expected = if flex && m.bodies.len() >= 3 {
+            flexible += 1;
+            "recursive"
+        } else {
+            rigid += 1;
+            "global"
+        };
         let s = Simulation::try_new(m).unwrap();
-        assert_eq!(s.formulation_in_use(), "global", "{}", p.display());
-        n += 1;
+        assert_eq!(s.formulation_in_use(), expected, "{}", p.display());
     }
-    assert!(n >= 5);
+    assert!(
+        rigid >= 3 && flexible >= 3,
+        "{rigid} rigid, {flexible} flexible"
+    );
     let c20 = chain(20, None);
     assert_eq!(c20.solver.formulation, Formulation::Auto);
     assert_eq!(Simulation::new(c20).formulation_in_use(), "recursive");
