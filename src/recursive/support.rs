@@ -304,7 +304,8 @@ fn check_flex(what: &str, f: &FlexBody) -> Result<(), Unsupported> {
             }
         }
     }
-    if !(dev <= 1e-9 * scale) {
+    // (A NaN deviation is refused too.)
+    if dev.is_nan() || dev > 1e-9 * scale {
         return refuse(format!(
             "{what}: its rotary-inertia invariants are not those of its particles"
         ));
