@@ -153,8 +153,8 @@ fn tree8_accelerations_agree_in_every_drive_mode() {
 
 /// The flexible tree (`models/tree8_flexible.toml`: beams with geometric
 /// stiffening, lumped nodal data with rotary inertia, hinges and VSCMGs on
-/// flexible nodes) with gravity, dampers and one body without load inputs,
-/// as [`tree8`].
+/// flexible nodes) with gravity, hinge dampers, modal damping (a different
+/// ratio per mode) and one body without load inputs, as [`tree8`].
 fn tree8_flexible(drive: DriveMode) -> Model {
     let mut s = with_drive(spec_named("tree8_flexible"), drive);
     s.gravity = [0.4, -9.81, 1.3];
@@ -162,6 +162,13 @@ fn tree8_flexible(drive: DriveMode) -> Model {
         let nu = gyroflex::model::Joint::dims(b.joint.kind).1;
         if nu > 0 {
             b.joint.damping = Some((0..nu).map(|k| 0.5 + 0.1 * (i + k) as f64).collect());
+        }
+        if let Some(f) = b.flex.as_mut() {
+            f.damping_ratio = Some(match b.name.as_str() {
+                "b2" => vec![0.005],
+                "b4" => vec![0.01, 0.02],
+                _ => vec![0.02],
+            });
         }
     }
     s.bodies[2].external_load = false;
@@ -303,13 +310,13 @@ fn flexible_models_are_accepted_and_bodies_without_particles_refused() {
 /// The agreement is sensitive to every flexible term: the recursion run on a
 /// copy of the model with one elastic effect removed (foreshortening, rotary
 /// inertia of the particles, the elastic rotation of nodes, modal
-/// stiffness) differs from the global engine on the full model by far more
+/// stiffness, modal damping) differs from the global engine on the full model by far more
 /// than the bound, at the same random states.
 #[test]
 fn removing_a_flexible_term_is_detected() {
     let m = tree8_flexible(DriveMode::Torque);
     type Edit = fn(&mut gyroflex::flex::body::FlexBody);
-    let edits: [(&str, Edit); 4] = [
+    let edits: [(&str, Edit); 5] = [
         ("no foreshortening", |f| f.geometric_stiffening = false),
         ("no rotary inertia", |f| {
             for p in &mut f.particles {
@@ -323,6 +330,7 @@ fn removing_a_flexible_term_is_detected() {
             }
         }),
         ("no modal stiffness", |f| f.stiffness.fill(0.0)),
+        ("no modal damping", |f| f.damping.fill(0.0)),
     ];
     for (what, edit) in edits {
         let mut m2 = m.clone();
@@ -462,6 +470,9 @@ fn trajectories_agree(m: &Model, drive: DriveMode) {
             "{} {drive:?} {SPAN} s: |x_rec − x_glob| = {d_rec:.2e}, RK4 error (1 ms vs 0.5 ms) = {d_int:.2e}",
             m.name
         );
+        // The bound means something only for a trajectory RK4 resolves (a
+        // chaotic or under-resolved run would let any difference pass).
+        assert!(d_int < 1e-3, "{drive:?}: RK4 error {d_int:e} (not resolved)");
         assert!(
             d_rec <= d_int.max(TRAJ_ROUNDOFF),
             "{drive:?}: {d_rec:e} vs {d_int:e}"
