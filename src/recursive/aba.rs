@@ -87,14 +87,14 @@ struct FlexScratch {
     i_r: Matrix3<f64>,
     i_psi: Vec<Vector3<f64>>,
     psi_i_psi: Vec<f64>,
-    /// Rigid–elastic coupling columns `𝕄_rη,m` (6 each), modal inertia
-    /// `𝕄_ηη` (row-major, overwritten by its Cholesky factor), modal bias
+    /// Rigid–elastic coupling columns `M_rη,m` (6 each), modal inertia
+    /// `M_ηη` (row-major, overwritten by its Cholesky factor), modal bias
     /// `p_η` and modal forces `Q_η = −Kη − Dη̇`, eq. (R17)–(R19).
     bm: Vec<Vector6<f64>>,
     c: Vec<f64>,
     pe: Vec<f64>,
     qe: Vec<f64>,
-    /// Rows of `𝕄_ηη⁻¹ 𝕄_rηᵀ` and `𝕄_ηη⁻¹ (Q_η − p_η)`, eq. (R20).
+    /// Rows of `M_ηη⁻¹ M_rηᵀ` and `M_ηη⁻¹ (Q_η − p_η)`, eq. (R20).
     y: Vec<Vector6<f64>>,
     y0: Vec<f64>,
     /// Per-point scratch: translational and rotational shape columns.
@@ -103,7 +103,7 @@ struct FlexScratch {
 }
 
 impl FlexScratch {
-    fn new(f: &crate::flex::body::FlexBody) -> FlexScratch {
+    fn new(f: &FlexBody) -> FlexScratch {
         let nm = f.n_modes;
         let (i_r, i_psi, psi_i_psi) = super::flex::rotary_invariants(f);
         FlexScratch {
@@ -537,7 +537,7 @@ pub fn accelerations(
             let x = b.x;
             let xt = x.transpose();
             // On a flexible node, the parent's modal rows and columns too,
-            // eq. (R21): 𝕄_rη,m += Xᵀ I^a N_m, 𝕄_ηη,mn += N_mᵀ I^a N_n,
+            // eq. (R21): M_rη,m += Xᵀ I^a N_m, M_ηη,mn += N_mᵀ I^a N_n,
             // p_η,m += N_m·p^a.
             if let Some(fi) = b.parent_flex {
                 let cols = &ws.node_cols[j];
@@ -584,7 +584,7 @@ pub fn accelerations(
         }
         b.acc = a;
         if let (Some(fi), Some(fb)) = (b.flex, body.flex.as_ref()) {
-            // η̈ = 𝕄_ηη⁻¹ (Q_η − p_η − 𝕄_rηᵀ a), eq. (R23).
+            // η̈ = M_ηη⁻¹ (Q_η − p_η − M_rηᵀ a), eq. (R23).
             let fs = &ws.flex[fi];
             for m in 0..fs.nm {
                 ws.zdot[fb.u_offset + m] = fs.y0[m] - fs.y[m].dot(&a);
@@ -637,8 +637,8 @@ pub fn accelerations(
 /// Adds a flexible body's particle and rotary-inertia terms to its rigid
 /// `M`, `p` (`b.ia`, `b.pa`) and fills its modal blocks, eq. (R17)–(R19):
 /// with `J_k = [−ρ̃_k  1  ρ_k,η]` the map from `[a; η̈]` to the particle's
-/// acceleration and `b_k` its velocity-product part less gravity,
-/// `𝕄 += Σ m_k J_kᵀ J_k`, `p += Σ m_k J_kᵀ b_k`.
+/// acceleration and `b_k` its velocity-product part less gravity, the
+/// `(6+n_m)` inertia gains `Σ m_k J_kᵀ J_k` and the bias `Σ m_k J_kᵀ b_k`.
 fn flexible_body(
     f: &FlexBody,
     fs: &mut FlexScratch,
@@ -718,8 +718,8 @@ fn flexible_body(
 }
 
 /// Eliminates a flexible body's modal accelerations from its articulated
-/// equations, eq. (R20): `Y = 𝕄_ηη⁻¹ 𝕄_rηᵀ`, `y0 = 𝕄_ηη⁻¹ (Q_η − p_η)`,
-/// `I^A ← I^A − 𝕄_rη Y`, `p^A ← p^A + 𝕄_rη y0`. `Err(m)`: the modal block
+/// equations, eq. (R20): `Y = M_ηη⁻¹ M_rηᵀ`, `y0 = M_ηη⁻¹ (Q_η − p_η)`,
+/// `I^A ← I^A − M_rη Y`, `p^A ← p^A + M_rη y0`. `Err(m)`: the modal block
 /// is not positive definite at pivot `m`.
 fn condense(fs: &mut FlexScratch, b: &mut BodyScratch) -> Result<(), usize> {
     let nm = fs.nm;
