@@ -96,14 +96,17 @@ fn condition(m: &Model, x: &[f64]) -> f64 {
     e.max() / e.min()
 }
 
-/// Largest relative differences over `n` random states: `‖Δż‖∞ / ‖ż‖∞` and
+/// Largest relative differences over `n` random states: `‖Δż‖∞ / ‖ż‖∞`
+/// (all accelerations: hinge and modal `u̇`, `γ̈`, `Ω̇`) and
 /// `‖Δu_motor‖∞ / ‖u_motor‖∞` (all motor torques of all devices), and the
-/// largest condition number of `M` seen.
-fn compare(m: &Model, n: usize, seed: u64) -> (f64, f64, f64) {
+/// largest condition number of `M` seen. Since the wheel accelerations can
+/// dominate `‖ż‖`, the hinge and modal accelerations are also checked on
+/// their own: `‖Δu̇‖∞ / ‖u̇‖∞ < ACC_BOUND` is asserted here for every state.
+fn compare(m: &Model, n: usize, seed: u64) -> (f64, f64, f64, f64) {
     let mut rng = Rng::new(seed);
     let mut gws = dynamics::Workspace::new(m);
     let mut rws = recursive::Workspace::new(m);
-    let (mut ez, mut et, mut kappa) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut ez, mut et, mut kappa, mut eu) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for k in 0..n {
         let x = state(m, &mut rng);
         let inp = random_inputs(m, &mut rng);
@@ -112,6 +115,10 @@ fn compare(m: &Model, n: usize, seed: u64) -> (f64, f64, f64) {
         let scale = inf_norm(gws.zdot.iter().copied());
         let diff = inf_norm(gws.zdot.iter().zip(&rws.zdot).map(|(a, b)| a - b));
         ez = ez.max(diff / scale);
+        let (ug, ur) = (&gws.zdot[..m.nu], &rws.zdot[..m.nu]);
+        let du = inf_norm(ug.iter().zip(ur).map(|(a, b)| a - b)) / inf_norm(ug.iter().copied());
+        assert!(du < ACC_BOUND, "{}: ‖Δu̇‖/‖u̇‖ = {du:e}", m.name);
+        eu = eu.max(du);
         let tg = gws.devices.iter().flat_map(|d| [d.u_g, d.u_s]);
         let tr = rws.devices.iter().flat_map(|d| [d.u_g, d.u_s]);
         let tscale = inf_norm(tg.clone());
@@ -123,7 +130,7 @@ fn compare(m: &Model, n: usize, seed: u64) -> (f64, f64, f64) {
             kappa = kappa.max(condition(m, &x));
         }
     }
-    (ez, et, kappa)
+    (ez, et, kappa, eu)
 }
 
 /// Round-off bound. Both formulations solve `𝓜 ż = 𝒬` (the global one by a
@@ -142,9 +149,9 @@ const ACC_BOUND: f64 = 1e-11;
 fn tree8_accelerations_agree_in_every_drive_mode() {
     for (k, drive) in DRIVES.into_iter().enumerate() {
         let m = tree8(drive);
-        let (ez, et, kappa) = compare(&m, 100, 11 + k as u64);
+        let (ez, et, kappa, eu) = compare(&m, 100, 11 + k as u64);
         println!(
-            "tree8 {drive:?}: max rel Δż = {ez:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+            "tree8 {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
         );
         assert!(ez < ACC_BOUND, "{drive:?}: accelerations differ by {ez:e}");
         assert!(et < ACC_BOUND, "{drive:?}: motor torques differ by {et:e}");
@@ -202,9 +209,9 @@ fn tree8_flexible_accelerations_agree_in_every_drive_mode() {
     for (k, drive) in DRIVES.into_iter().enumerate() {
         let m = tree8_flexible(drive);
         assert_modal_state_nonzero(&m, 21 + k as u64);
-        let (ez, et, kappa) = compare(&m, 100, 21 + k as u64);
+        let (ez, et, kappa, eu) = compare(&m, 100, 21 + k as u64);
         println!(
-            "tree8_flexible {drive:?}: max rel Δż = {ez:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+            "tree8_flexible {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
         );
         assert!(ez < ACC_BOUND, "{drive:?}: accelerations differ by {ez:e}");
         assert!(et < ACC_BOUND, "{drive:?}: motor torques differ by {et:e}");
@@ -221,9 +228,9 @@ fn space_robot_accelerations_agree_in_every_drive_mode() {
         s.gravity = [0.0, 0.0, -3.0];
         let m = build(&s);
         assert_modal_state_nonzero(&m, 31 + k as u64);
-        let (ez, et, kappa) = compare(&m, 100, 31 + k as u64);
+        let (ez, et, kappa, eu) = compare(&m, 100, 31 + k as u64);
         println!(
-            "space_robot {drive:?}: max rel Δż = {ez:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+            "space_robot {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
         );
         assert!(ez < ACC_BOUND, "{drive:?}: accelerations differ by {ez:e}");
         assert!(et < ACC_BOUND, "{drive:?}: motor torques differ by {et:e}");
@@ -237,9 +244,9 @@ fn bus_models_accelerations_agree_in_every_drive_mode() {
             let mut s = with_drive(spec_named(name), drive);
             s.gravity = [0.0, 0.0, -3.0];
             let m = build(&s);
-            let (ez, et, kappa) = compare(&m, 100, 101 + k as u64);
+            let (ez, et, kappa, eu) = compare(&m, 100, 101 + k as u64);
             println!(
-                "{name} {drive:?}: max rel Δż = {ez:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+                "{name} {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
             );
             assert!(
                 ez < ACC_BOUND,
@@ -472,7 +479,10 @@ fn trajectories_agree(m: &Model, drive: DriveMode) {
         );
         // The bound means something only for a trajectory RK4 resolves (a
         // chaotic or under-resolved run would let any difference pass).
-        assert!(d_int < 1e-3, "{drive:?}: RK4 error {d_int:e} (not resolved)");
+        assert!(
+            d_int < 1e-3,
+            "{drive:?}: RK4 error {d_int:e} (not resolved)"
+        );
         assert!(
             d_rec <= d_int.max(TRAJ_ROUNDOFF),
             "{drive:?}: {d_rec:e} vs {d_int:e}"
