@@ -237,6 +237,32 @@ fn space_robot_accelerations_agree_in_every_drive_mode() {
     }
 }
 
+/// The other flexible example models (beam arrays on a bus; a structure of
+/// beams with nodal devices), in every drive mode, with gravity.
+#[test]
+fn flexible_example_models_accelerations_agree_in_every_drive_mode() {
+    for name in ["bus_4vscmg_flex_arrays", "space_structure"] {
+        for (k, drive) in DRIVES.into_iter().enumerate() {
+            let mut s = with_drive(spec_named(name), drive);
+            s.gravity = [0.0, 0.0, -3.0];
+            let m = build(&s);
+            assert_modal_state_nonzero(&m, 41 + k as u64);
+            let (ez, et, kappa, eu) = compare(&m, 100, 41 + k as u64);
+            println!(
+                "{name} {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+            );
+            assert!(
+                ez < ACC_BOUND,
+                "{name} {drive:?}: accelerations differ by {ez:e}"
+            );
+            assert!(
+                et < ACC_BOUND,
+                "{name} {drive:?}: motor torques differ by {et:e}"
+            );
+        }
+    }
+}
+
 #[test]
 fn bus_models_accelerations_agree_in_every_drive_mode() {
     for name in ["bus_4vscmg", "bus_4vscmg_panels"] {
