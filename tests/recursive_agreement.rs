@@ -41,9 +41,20 @@ fn tree8(drive: DriveMode) -> Model {
 }
 
 /// Random state (`common::random_state`, wheel speeds up to ±500 rad/s) with
-/// the gimbal rates of locked gimbals set to 0, as the model requires.
+/// the gimbal rates of locked gimbals set to 0, as the model requires. Modal
+/// coordinates are scaled to [−0.2, 0.2] (mass-normalised beam modes: elastic
+/// displacements up to ~0.1 m and rotations up to ~0.2 rad, large enough for
+/// the foreshortening and the Cayley rotation to matter); modal rates stay in
+/// [−1, 1].
 fn state(m: &Model, rng: &mut Rng) -> Vec<f64> {
     let mut x = random_state(m, rng, 500.0);
+    for b in &m.bodies {
+        if let Some(f) = &b.flex {
+            for v in &mut x[f.q_offset..f.q_offset + f.n_modes] {
+                *v *= 0.2;
+            }
+        }
+    }
     let l = StateLayout::of(m);
     for (i, d) in m.devices.iter().enumerate() {
         if d.gimbal == Channel::Locked {
@@ -85,14 +96,17 @@ fn condition(m: &Model, x: &[f64]) -> f64 {
     e.max() / e.min()
 }
 
-/// Largest relative differences over `n` random states: `‖Δż‖∞ / ‖ż‖∞` and
+/// Largest relative differences over `n` random states: `‖Δż‖∞ / ‖ż‖∞`
+/// (all accelerations: hinge and modal `u̇`, `γ̈`, `Ω̇`) and
 /// `‖Δu_motor‖∞ / ‖u_motor‖∞` (all motor torques of all devices), and the
-/// largest condition number of `M` seen.
-fn compare(m: &Model, n: usize, seed: u64) -> (f64, f64, f64) {
+/// largest condition number of `M` seen. Since the wheel accelerations can
+/// dominate `‖ż‖`, the hinge and modal accelerations are also checked on
+/// their own: `‖Δu̇‖∞ / ‖u̇‖∞ < ACC_BOUND` is asserted here for every state.
+fn compare(m: &Model, n: usize, seed: u64) -> (f64, f64, f64, f64) {
     let mut rng = Rng::new(seed);
     let mut gws = dynamics::Workspace::new(m);
     let mut rws = recursive::Workspace::new(m);
-    let (mut ez, mut et, mut kappa) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut ez, mut et, mut kappa, mut eu) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for k in 0..n {
         let x = state(m, &mut rng);
         let inp = random_inputs(m, &mut rng);
@@ -101,6 +115,10 @@ fn compare(m: &Model, n: usize, seed: u64) -> (f64, f64, f64) {
         let scale = inf_norm(gws.zdot.iter().copied());
         let diff = inf_norm(gws.zdot.iter().zip(&rws.zdot).map(|(a, b)| a - b));
         ez = ez.max(diff / scale);
+        let (ug, ur) = (&gws.zdot[..m.nu], &rws.zdot[..m.nu]);
+        let du = inf_norm(ug.iter().zip(ur).map(|(a, b)| a - b)) / inf_norm(ug.iter().copied());
+        assert!(du < ACC_BOUND, "{}: ‖Δu̇‖/‖u̇‖ = {du:e}", m.name);
+        eu = eu.max(du);
         let tg = gws.devices.iter().flat_map(|d| [d.u_g, d.u_s]);
         let tr = rws.devices.iter().flat_map(|d| [d.u_g, d.u_s]);
         let tscale = inf_norm(tg.clone());
@@ -112,7 +130,7 @@ fn compare(m: &Model, n: usize, seed: u64) -> (f64, f64, f64) {
             kappa = kappa.max(condition(m, &x));
         }
     }
-    (ez, et, kappa)
+    (ez, et, kappa, eu)
 }
 
 /// Round-off bound. Both formulations solve `𝓜 ż = 𝒬` (the global one by a
@@ -131,12 +149,117 @@ const ACC_BOUND: f64 = 1e-11;
 fn tree8_accelerations_agree_in_every_drive_mode() {
     for (k, drive) in DRIVES.into_iter().enumerate() {
         let m = tree8(drive);
-        let (ez, et, kappa) = compare(&m, 100, 11 + k as u64);
+        let (ez, et, kappa, eu) = compare(&m, 100, 11 + k as u64);
         println!(
-            "tree8 {drive:?}: max rel Δż = {ez:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+            "tree8 {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
         );
         assert!(ez < ACC_BOUND, "{drive:?}: accelerations differ by {ez:e}");
         assert!(et < ACC_BOUND, "{drive:?}: motor torques differ by {et:e}");
+    }
+}
+
+/// The flexible tree (`models/tree8_flexible.toml`: beams with geometric
+/// stiffening, lumped nodal data with rotary inertia, hinges and VSCMGs on
+/// flexible nodes) with gravity, hinge dampers, modal damping (a different
+/// ratio per mode) and one body without load inputs, as [`tree8`].
+fn tree8_flexible(drive: DriveMode) -> Model {
+    let mut s = with_drive(spec_named("tree8_flexible"), drive);
+    s.gravity = [0.4, -9.81, 1.3];
+    for (i, b) in s.bodies.iter_mut().enumerate() {
+        let nu = gyroflex::model::Joint::dims(b.joint.kind).1;
+        if nu > 0 {
+            b.joint.damping = Some((0..nu).map(|k| 0.5 + 0.1 * (i + k) as f64).collect());
+        }
+        if let Some(f) = b.flex.as_mut() {
+            f.damping_ratio = Some(match b.name.as_str() {
+                "b2" => vec![0.005],
+                "b4" => vec![0.01, 0.02],
+                _ => vec![0.02],
+            });
+        }
+    }
+    s.bodies[2].external_load = false;
+    build(&s)
+}
+
+/// Every modal coordinate and rate of a random state is non-zero, so the
+/// comparisons exercise the elastic terms (checked, not assumed).
+fn assert_modal_state_nonzero(m: &Model, seed: u64) {
+    let mut rng = Rng::new(seed);
+    let x = state(m, &mut rng);
+    let l = StateLayout::of(m);
+    let mut n = 0;
+    for b in &m.bodies {
+        if let Some(f) = &b.flex {
+            for k in 0..f.n_modes {
+                assert!(x[f.q_offset + k] != 0.0 && x[l.nq + f.u_offset + k] != 0.0);
+                n += 1;
+            }
+        }
+    }
+    assert!(n > 0, "{}: no modal coordinates", m.name);
+}
+
+/// Same bound as the rigid tree (see [`ACC_BOUND`]); the flexible models add
+/// modal masses of O(1) against hinge inertias of 1e-2–1e2 and modal
+/// stiffnesses up to (2π·97 Hz)² ≈ 4e5, which the condition number printed
+/// by the test accounts for.
+#[test]
+fn tree8_flexible_accelerations_agree_in_every_drive_mode() {
+    for (k, drive) in DRIVES.into_iter().enumerate() {
+        let m = tree8_flexible(drive);
+        assert_modal_state_nonzero(&m, 21 + k as u64);
+        let (ez, et, kappa, eu) = compare(&m, 100, 21 + k as u64);
+        println!(
+            "tree8_flexible {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+        );
+        assert!(ez < ACC_BOUND, "{drive:?}: accelerations differ by {ez:e}");
+        assert!(et < ACC_BOUND, "{drive:?}: motor torques differ by {et:e}");
+    }
+}
+
+/// The flexible space robot (`models/space_robot.toml`: three beam links,
+/// a spherical elbow and a revolute wrist on tip nodes, VSCMGs on nodes), in
+/// every drive mode, with gravity so that every force term is exercised.
+#[test]
+fn space_robot_accelerations_agree_in_every_drive_mode() {
+    for (k, drive) in DRIVES.into_iter().enumerate() {
+        let mut s = with_drive(spec_named("space_robot"), drive);
+        s.gravity = [0.0, 0.0, -3.0];
+        let m = build(&s);
+        assert_modal_state_nonzero(&m, 31 + k as u64);
+        let (ez, et, kappa, eu) = compare(&m, 100, 31 + k as u64);
+        println!(
+            "space_robot {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+        );
+        assert!(ez < ACC_BOUND, "{drive:?}: accelerations differ by {ez:e}");
+        assert!(et < ACC_BOUND, "{drive:?}: motor torques differ by {et:e}");
+    }
+}
+
+/// The other flexible example models (beam arrays on a bus; a structure of
+/// beams with nodal devices), in every drive mode, with gravity.
+#[test]
+fn flexible_example_models_accelerations_agree_in_every_drive_mode() {
+    for name in ["bus_4vscmg_flex_arrays", "space_structure"] {
+        for (k, drive) in DRIVES.into_iter().enumerate() {
+            let mut s = with_drive(spec_named(name), drive);
+            s.gravity = [0.0, 0.0, -3.0];
+            let m = build(&s);
+            assert_modal_state_nonzero(&m, 41 + k as u64);
+            let (ez, et, kappa, eu) = compare(&m, 100, 41 + k as u64);
+            println!(
+                "{name} {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+            );
+            assert!(
+                ez < ACC_BOUND,
+                "{name} {drive:?}: accelerations differ by {ez:e}"
+            );
+            assert!(
+                et < ACC_BOUND,
+                "{name} {drive:?}: motor torques differ by {et:e}"
+            );
+        }
     }
 }
 
@@ -147,9 +270,9 @@ fn bus_models_accelerations_agree_in_every_drive_mode() {
             let mut s = with_drive(spec_named(name), drive);
             s.gravity = [0.0, 0.0, -3.0];
             let m = build(&s);
-            let (ez, et, kappa) = compare(&m, 100, 101 + k as u64);
+            let (ez, et, kappa, eu) = compare(&m, 100, 101 + k as u64);
             println!(
-                "{name} {drive:?}: max rel Δż = {ez:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+                "{name} {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
             );
             assert!(
                 ez < ACC_BOUND,
@@ -195,21 +318,76 @@ fn unknown_coordinates_are_refused() {
     assert!(recursive::Workspace::try_new(&tree8(DriveMode::Servo)).is_ok());
 }
 
-/// The flexible example model (beam arrays with modal coordinates, VSCMGs
-/// on nodes) is refused, naming what is not handled, rather than run as if
-/// rigid; the rigid example models are accepted.
+/// Every example model, flexible ones included, is accepted; a flexible body
+/// whose mass is not given as particles (as precomputed SID-style invariants
+/// would be) is refused, naming the body, rather than run as if massless.
 #[test]
-fn flexible_models_are_refused() {
-    for name in ["bus_4vscmg", "bus_4vscmg_panels", "tree8_all_hinges"] {
-        assert!(recursive::Workspace::try_new(&build(&spec_named(name))).is_ok());
+fn flexible_models_are_accepted_and_bodies_without_particles_refused() {
+    for path in common::example_models() {
+        let m = build(&common::spec(&path));
+        if let Err(e) = recursive::Workspace::try_new(&m) {
+            panic!("{}: {e}", path.display());
+        }
     }
-    let m = build(&spec_named("bus_4vscmg_flex_arrays"));
+    let mut m = build(&spec_named("space_robot"));
+    let j = m.body_index("upper_a").unwrap();
+    m.bodies[j].flex.as_mut().unwrap().particles.clear();
     let e = recursive::Workspace::try_new(&m).unwrap_err();
-    println!("bus_4vscmg_flex_arrays: {e}");
+    println!("space_robot without particles: {e}");
     assert!(
-        e.reason.contains("flex") || e.reason.contains("coordinates"),
+        e.reason.contains("upper_a") && e.reason.contains("particles"),
         "{e}"
     );
+}
+
+/// The agreement is sensitive to every flexible term: the recursion run on a
+/// copy of the model with one elastic effect removed (foreshortening, rotary
+/// inertia of the particles, the elastic rotation of nodes, modal
+/// stiffness, modal damping) differs from the global engine on the full model by far more
+/// than the bound, at the same random states.
+#[test]
+fn removing_a_flexible_term_is_detected() {
+    let m = tree8_flexible(DriveMode::Torque);
+    type Edit = fn(&mut gyroflex::flex::body::FlexBody);
+    let edits: [(&str, Edit); 5] = [
+        ("no foreshortening", |f| f.geometric_stiffening = false),
+        ("no rotary inertia", |f| {
+            for p in &mut f.particles {
+                p.I_B = nalgebra::Matrix3::zeros();
+            }
+            f.finish();
+        }),
+        ("no node rotation", |f| {
+            for n in &mut f.nodes {
+                n.psi.iter_mut().for_each(|v| *v = Vector3::zeros());
+            }
+        }),
+        ("no modal stiffness", |f| f.stiffness.fill(0.0)),
+        ("no modal damping", |f| f.damping.fill(0.0)),
+    ];
+    for (what, edit) in edits {
+        let mut m2 = m.clone();
+        for b in &mut m2.bodies {
+            if let Some(f) = b.flex.as_mut() {
+                edit(f);
+            }
+        }
+        let mut rng = Rng::new(3);
+        let mut gws = dynamics::Workspace::new(&m);
+        let mut rws = recursive::Workspace::new(&m2);
+        let mut worst = f64::INFINITY;
+        for _ in 0..10 {
+            let x = state(&m, &mut rng);
+            let inp = random_inputs(&m, &mut rng);
+            dynamics::accelerations(&m, &mut gws, &x, &inp).unwrap();
+            recursive::accelerations(&m2, &mut rws, &x, &inp).unwrap();
+            let scale = inf_norm(gws.zdot.iter().copied());
+            let diff = inf_norm(gws.zdot.iter().zip(&rws.zdot).map(|(a, b)| a - b));
+            worst = worst.min(diff / scale);
+        }
+        println!("{what}: smallest rel Δż over 10 states = {worst:.2e}");
+        assert!(worst > 1e3 * ACC_BOUND, "{what}: {worst:e}");
+    }
 }
 
 /// Either formulation as an ODE for RK4, with quaternion renormalisation
@@ -259,7 +437,25 @@ const TRAJ_ROUNDOFF: f64 = 1e-10;
 #[test]
 fn tree8_trajectories_agree_over_20_s() {
     for drive in DRIVES {
-        let m = tree8(drive);
+        trajectories_agree(&tree8(drive), drive);
+    }
+}
+
+/// The same for the flexible tree and the flexible space robot: the modes
+/// (up to 97 Hz, `ω h ≤ 0.61` at 1 ms, inside RK4's stability region) are
+/// integrated by both formulations alike.
+#[test]
+fn flexible_trajectories_agree_over_20_s() {
+    for drive in DRIVES {
+        trajectories_agree(&tree8_flexible(drive), drive);
+        let m = build(&with_drive(spec_named("space_robot"), drive));
+        trajectories_agree(&m, drive);
+    }
+}
+
+fn trajectories_agree(m: &Model, drive: DriveMode) {
+    {
+        let m = m.clone();
         // The model's own inputs (zero motor torques; servo and prescribed
         // commands hold the initial rates) plus small constant loads and
         // actuator torques, so that the 20 s motion stays bounded.
@@ -304,7 +500,14 @@ fn tree8_trajectories_agree_over_20_s() {
         let d_rec = err(&xg, &xr);
         let d_int = err(&xg, &xg2);
         println!(
-            "tree8 {drive:?} {SPAN} s: |x_rec − x_glob| = {d_rec:.2e}, RK4 error (1 ms vs 0.5 ms) = {d_int:.2e}"
+            "{} {drive:?} {SPAN} s: |x_rec − x_glob| = {d_rec:.2e}, RK4 error (1 ms vs 0.5 ms) = {d_int:.2e}",
+            m.name
+        );
+        // The bound means something only for a trajectory RK4 resolves (a
+        // chaotic or under-resolved run would let any difference pass).
+        assert!(
+            d_int < 1e-3,
+            "{drive:?}: RK4 error {d_int:e} (not resolved)"
         );
         assert!(
             d_rec <= d_int.max(TRAJ_ROUNDOFF),
