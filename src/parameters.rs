@@ -564,8 +564,9 @@ pub fn parameters(spec: &ModelFile) -> Vec<Parameter> {
         "solver.formulation".into(),
         ParamKey::SolverFormulation,
         "1",
-        "Formulation of the dynamics: 0 = global matrices, 1 = recursive O(n) (rigid bodies only; \
-         refused for a flexible model), 2 = auto (recursive from 16 bodies when it supports the model)"
+        "Formulation of the dynamics: 0 = global matrices, 1 = recursive O(n) (refused for a body \
+         given by SID invariants), 2 = auto (recursive from 16 rigid bodies, or from 3 bodies with a \
+         flexible one, when it supports the model)"
             .into(),
     );
     out

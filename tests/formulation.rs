@@ -115,8 +115,10 @@ fn recursive_runs_the_flexible_model() {
 }
 
 /// (c) `auto`: the rigid example models (1–8 bodies) run global, the
-/// flexible ones (3–8 bodies) recursive, a 20-body rigid chain recursive;
-/// the thresholds are 16 bodies (rigid) and 3 bodies (with a flexible body).
+/// flexible ones (3–8 bodies) recursive — except a model with a SID body,
+/// which the recursion refuses, so global — a 20-body rigid chain
+/// recursive; the thresholds are 16 bodies (rigid) and 3 bodies (with a
+/// flexible body).
 #[test]
 fn auto_chooses_by_size_and_support() {
     assert_eq!(AUTO_RECURSIVE_MIN_BODIES, 16);
@@ -126,7 +128,11 @@ fn auto_chooses_by_size_and_support() {
         let m = Model::from_file(&p).unwrap();
         assert_eq!(m.solver.formulation, Formulation::Auto, "{}", p.display());
         let flex = m.bodies.iter().any(|b| b.flex.is_some());
-        let expected = if flex && m.bodies.len() >= 3 {
+        let sid = m
+            .bodies
+            .iter()
+            .any(|b| b.flex.as_ref().is_some_and(|f| f.invariants.is_some()));
+        let expected = if flex && !sid && m.bodies.len() >= 3 {
             flexible += 1;
             "recursive"
         } else {

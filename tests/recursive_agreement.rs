@@ -318,15 +318,27 @@ fn unknown_coordinates_are_refused() {
     assert!(recursive::Workspace::try_new(&tree8(DriveMode::Servo)).is_ok());
 }
 
-/// Every example model, flexible ones included, is accepted; a flexible body
-/// whose mass is not given as particles (as precomputed SID-style invariants
-/// would be) is refused, naming the body, rather than run as if massless.
+/// Every example model, flexible ones included, is accepted, except a body
+/// given by precomputed SID-style invariants, which is refused naming the
+/// body (the recursion sums over particles); a flexible body whose particles
+/// are missing is refused too, rather than run as if massless.
 #[test]
 fn flexible_models_are_accepted_and_bodies_without_particles_refused() {
     for path in common::example_models() {
         let m = build(&common::spec(&path));
-        if let Err(e) = recursive::Workspace::try_new(&m) {
-            panic!("{}: {e}", path.display());
+        let sid = m
+            .bodies
+            .iter()
+            .find(|b| b.flex.as_ref().is_some_and(|f| f.invariants.is_some()));
+        match (recursive::Workspace::try_new(&m), sid) {
+            (Ok(_), None) => {}
+            (Err(e), Some(b)) => assert!(
+                e.reason.contains(&b.name) && e.reason.contains("SID"),
+                "{}: {e}",
+                path.display()
+            ),
+            (Err(e), None) => panic!("{}: {e}", path.display()),
+            (Ok(_), Some(b)) => panic!("{}: SID body {} accepted", path.display(), b.name),
         }
     }
     let mut m = build(&spec_named("space_robot"));

@@ -72,10 +72,11 @@ pub enum Formulation {
     /// The global-matrix engine (`crate::dynamics`); handles every model.
     Global,
     /// The recursive O(n) articulated-body algorithm (`crate::recursive`);
-    /// rigid bodies only.
+    /// rigid and flexible bodies given by particles (not SID invariants).
     Recursive,
     /// Recursive when it supports the model and the model has at least 16
-    /// bodies (the measured crossover), else global.
+    /// bodies, or 3 with a flexible one (the measured crossovers), else
+    /// global.
     #[default]
     Auto,
 }

@@ -243,12 +243,18 @@ fn check_flex(what: &str, f: &FlexBody) -> Result<(), Unsupported> {
         rot_inertia,
         rot_psi,
         rot_psi_psi,
+        invariants,
         // A field added to `FlexBody` must be named above (and handled) for
-        // this to compile: e.g. precomputed SID-style invariants without
-        // particles are not read by the recursion, so such a body must be
-        // refused here.
+        // this to compile.
     } = f;
     let nm = *n_modes;
+    // Precomputed SID-style invariants (docs/derivation.md §11) are not read
+    // by the recursion, which sums over particles.
+    if invariants.is_some() {
+        return refuse(format!(
+            "{what} is given by precomputed modal invariants (SID form); the recursion needs particles (beam or nodal data)"
+        ));
+    }
     if particles.is_empty() && (nm > 0 || rot_inertia.amax() > 0.0) {
         return refuse(format!(
             "{what} is flexible without particles (its mass data are not given as particles, which the recursion reads)"
