@@ -347,6 +347,7 @@ mod tests {
             fs_axis: Vector3::x(),
             q_offset: 0,
             u_offset: 0,
+            invariants: None,
             rot_inertia: Matrix3::zeros(),
             rot_psi: Vec::new(),
             rot_psi_psi: DMatrix::zeros(1, 1),
