@@ -51,10 +51,11 @@ impl std::error::Error for SimError {}
 pub const AUTO_RECURSIVE_MIN_BODIES: usize = 16;
 
 /// Models with a flexible body and at least this many bodies run the
-/// recursive formulation under `formulation = "auto"` (`docs/recursive.md`
-/// §7: the crossover of flexible chains is ≈ 2 bodies, of trees below 1; the
-/// flexible example models of 3–8 bodies are 5–25 % faster recursive).
-pub const AUTO_RECURSIVE_MIN_FLEX_BODIES: usize = 3;
+/// recursive formulation under `formulation = "auto"`: every such model
+/// (`docs/recursive.md` §7: with flexible bodies the recursion is faster at
+/// every measured size, 17 % for one body, 18–27 % on the flexible example
+/// models of 3–8 bodies).
+pub const AUTO_RECURSIVE_MIN_FLEX_BODIES: usize = 1;
 
 /// The system the integrators see: dynamics plus quaternion projection.
 struct Dynamics<'a> {

@@ -100,7 +100,7 @@ fn tree8_recursive_and_global_trajectories_agree_over_2_s() {
 }
 
 /// (b) `recursive` runs a model with flexible bodies (docs/recursive.md §5),
-/// and so does `auto` from 3 bodies; `global` is obeyed.
+/// and so does `auto`; `global` is obeyed.
 #[test]
 fn recursive_runs_the_flexible_model() {
     let m = Model::from_file(&model_path("bus_4vscmg_flex_arrays.toml")).unwrap();
@@ -115,18 +115,18 @@ fn recursive_runs_the_flexible_model() {
 }
 
 /// (c) `auto`: the rigid example models (1–8 bodies) run global, the
-/// flexible ones (3–8 bodies) recursive, a 20-body rigid chain recursive;
-/// the thresholds are 16 bodies (rigid) and 3 bodies (with a flexible body).
+/// flexible ones recursive, a 20-body rigid chain recursive; the thresholds
+/// are 16 bodies (rigid) and 1 body (with a flexible body).
 #[test]
 fn auto_chooses_by_size_and_support() {
     assert_eq!(AUTO_RECURSIVE_MIN_BODIES, 16);
-    assert_eq!(AUTO_RECURSIVE_MIN_FLEX_BODIES, 3);
+    assert_eq!(AUTO_RECURSIVE_MIN_FLEX_BODIES, 1);
     let (mut rigid, mut flexible) = (0, 0);
     for p in gyroflex::examples::example_model_files() {
         let m = Model::from_file(&p).unwrap();
         assert_eq!(m.solver.formulation, Formulation::Auto, "{}", p.display());
         let flex = m.bodies.iter().any(|b| b.flex.is_some());
-        let expected = if flex && m.bodies.len() >= 3 {
+        let expected = if flex {
             flexible += 1;
             "recursive"
         } else {
