@@ -565,8 +565,8 @@ pub fn parameters(spec: &ModelFile) -> Vec<Parameter> {
         ParamKey::SolverFormulation,
         "1",
         "Formulation of the dynamics: 0 = global matrices, 1 = recursive O(n) (refused for a body \
-         given by SID invariants), 2 = auto (recursive from 16 rigid bodies, or from 3 bodies with a \
-         flexible one, when it supports the model)"
+         given by SID invariants), 2 = auto (recursive from 16 rigid bodies, or with a \
+         flexible body, when it supports the model)"
             .into(),
     );
     out

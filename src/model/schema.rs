@@ -75,8 +75,7 @@ pub enum Formulation {
     /// rigid and flexible bodies given by particles (not SID invariants).
     Recursive,
     /// Recursive when it supports the model and the model has at least 16
-    /// bodies, or 3 with a flexible one (the measured crossovers), else
-    /// global.
+    /// bodies or a flexible body (the measured crossovers), else global.
     #[default]
     Auto,
 }
