@@ -1,6 +1,9 @@
-//! `cargo bench`: time per derivative evaluation, per fixed RK4 step, and the
+//! `cargo bench`: time per derivative evaluation (global-matrix and, where it
+//! supports the model, recursive formulation), per fixed RK4 step, and the
 //! real-time factor of a simulation (RK4 at 1 ms; DOPRI5 at rtol = 1e-10)
-//! for every example model. Prints a Markdown table; the README quotes it.
+//! for every example model, the steps and simulations with the formulation
+//! `solver.formulation = "auto"` picks. Prints a Markdown table; the README
+//! quotes it.
 //!
 //! A second table times the derivative of the same two solar arrays as
 //! particles (beam bodies, geometric stiffening off) and as precomputed
@@ -64,9 +67,9 @@ fn main() {
         .collect();
     paths.sort();
     println!(
-        "| model | bodies | dof (u) | modes per flexible body | devices | derivative | RK4 step | RTF RK4 1 ms | RTF DOPRI5 1e-10 |"
+        "| model | bodies | dof (u) | modes per flexible body | devices | derivative, global | derivative, recursive | auto | RK4 step | RTF RK4 1 ms | RTF DOPRI5 1e-10 |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for p in &paths {
         let m = model(p, Method::Rk4, 1e-10);
         let mut sim = Simulation::new(m.clone());
@@ -76,7 +79,20 @@ fn main() {
             derivative(&sim.model, &mut sim.ws, &sim.inputs, black_box(&x), &mut dx).unwrap();
             black_box(&dx);
         });
+        let t_rec = match gyroflex::recursive::Workspace::try_new(&m) {
+            Ok(mut rw) => {
+                let inputs = gyroflex::dynamics::Inputs::new(&m);
+                let t = time_per_call(|| {
+                    gyroflex::recursive::derivative(&m, &mut rw, &inputs, black_box(&x), &mut dx)
+                        .unwrap();
+                    black_box(&dx);
+                });
+                format!("{:.2} µs", t * 1e6)
+            }
+            Err(_) => "–".to_string(),
+        };
         let mut sim = Simulation::new(m.clone());
+        let auto = sim.formulation_in_use();
         let mut t = 0.0;
         let t_step = time_per_call(|| {
             t += 1e-3;
@@ -95,13 +111,15 @@ fn main() {
             modes.join(", ")
         };
         println!(
-            "| {} | {} | {} | {} | {} | {:.2} µs | {:.2} µs | {:.0}× | {:.0}× |",
+            "| {} | {} | {} | {} | {} | {:.2} µs | {} | {} | {:.2} µs | {:.0}× | {:.0}× |",
             m.name,
             m.bodies.len(),
             m.nu,
             modes,
             m.devices.len(),
             t_der * 1e6,
+            t_rec,
+            auto,
             t_step * 1e6,
             rtf_rk4,
             rtf_dp

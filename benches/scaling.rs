@@ -339,8 +339,26 @@ fn main() {
     files.sort();
     for p in files {
         let m = Model::from_file(&p).unwrap();
-        let (g, r, _) = time_both(&m);
         let nf = m.bodies.iter().filter(|b| b.flex.is_some()).count();
+        if let Err(e) = recursive::check_supported(&m) {
+            // A SID body: the recursion refuses it (docs/recursive.md §8).
+            let x = State::initial(&m).x;
+            let (inputs, mut dx) = (Inputs::new(&m), vec![0.0; x.len()]);
+            let mut gws = dynamics::Workspace::new(&m);
+            let g = time_per_call(|| {
+                dynamics::derivative(&m, &mut gws, &inputs, black_box(&x), &mut dx).unwrap();
+                black_box(&dx);
+            });
+            println!(
+                "| {} | {} | {nf} | {:.2} | – ({}) |",
+                m.name,
+                m.bodies.len(),
+                g * 1e6,
+                e.reason
+            );
+            continue;
+        }
+        let (g, r, _) = time_both(&m);
         println!(
             "| {} | {} | {nf} | {:.2} | {:.2} |",
             m.name,
