@@ -190,13 +190,9 @@ fn rotation_chart_rate_is_the_time_derivative_of_the_chart() {
     }
 }
 
-/// A physical pendulum (mass m, centre of mass at distance l below a
-/// revolute hinge, central inertia I_c about the hinge axis) hanging at
-/// rest: `A = [[0, 1], [−m g l / (I_c + m l²), 0]]`, and the angle output
-/// is the angle.
-#[test]
-fn pendulum_linearizes_to_the_closed_form() {
-    let text = r#"
+/// A physical pendulum: 2 kg, centre of mass 0.7 m below a revolute hinge
+/// about z, central inertia 0.3 kg m² about that axis.
+const PENDULUM: &str = r#"
 name = "pendulum"
 gravity = [0.0, -9.81, 0.0]
 [[body]]
@@ -209,7 +205,14 @@ inertia = [0.2, 0.1, 0.3]
 type = "revolute"
 axis = [0.0, 0.0, 1.0]
 "#;
-    let model = build(&spec_from_str(text));
+
+/// A physical pendulum (mass m, centre of mass at distance l below a
+/// revolute hinge, central inertia I_c about the hinge axis) hanging at
+/// rest: `A = [[0, 1], [−m g l / (I_c + m l²), 0]]`, and the angle output
+/// is the angle.
+#[test]
+fn pendulum_linearizes_to_the_closed_form() {
+    let model = build(&spec_from_str(PENDULUM));
     let ss = linearize(&model, &State::initial(&model)).unwrap();
     let iq = ss
         .state_labels
@@ -251,20 +254,7 @@ axis = [0.0, 0.0, 1.0]
 /// input comes through `linearize_with_inputs`.
 #[test]
 fn pendulum_about_a_trim_torque() {
-    let text = r#"
-name = "pendulum"
-gravity = [0.0, -9.81, 0.0]
-[[body]]
-name = "rod"
-parent = "ground"
-mass = 2.0
-com = [0.0, -0.7, 0.0]
-inertia = [0.2, 0.1, 0.3]
-[body.joint]
-type = "revolute"
-axis = [0.0, 0.0, 1.0]
-"#;
-    let model = build(&spec_from_str(text));
+    let model = build(&spec_from_str(PENDULUM));
     let (mgl, i_o) = (2.0 * 9.81 * 0.7, 0.3 + 2.0 * 0.49);
     let theta: f64 = 0.6;
     let tau = mgl * theta.sin();

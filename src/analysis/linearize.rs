@@ -428,15 +428,26 @@ pub fn linearize_with_inputs(
         }
         v
     };
-    for k in 0..n {
-        let h = step_for(x_values[k]);
+    // Columns of (A; C) along the tangent directions, of (B; D) along the
+    // inputs: one Richardson estimate of [f̃; g] per direction.
+    for k in 0..n + ni {
+        let state_dir = k < n;
+        let h = step_for(if state_dir { x_values[k] } else { w0[k - n] });
         let (r, r4) = richardson(
             |h| {
-                let mut dp = zero_d.clone();
-                dp[k] = h;
-                let (fp, yp) = ev.eval(&dp, &zero_w)?;
-                dp[k] = -h;
-                let (fm, ym) = ev.eval(&dp, &zero_w)?;
+                let perturbed = |v: f64| {
+                    let (mut dp, mut dw) = (zero_d.clone(), zero_w.clone());
+                    if state_dir {
+                        dp[k] = v;
+                    } else {
+                        dw[k - n] = v;
+                    }
+                    (dp, dw)
+                };
+                let (dp, dw) = perturbed(h);
+                let (fp, yp) = ev.eval(&dp, &dw)?;
+                let (dp, dw) = perturbed(-h);
+                let (fm, ym) = ev.eval(&dp, &dw)?;
                 Ok(fp
                     .iter()
                     .zip(&fm)
@@ -446,40 +457,18 @@ pub fn linearize_with_inputs(
             },
             h,
         )?;
+        let (top, bottom, col, e_top, e_bottom) = if state_dir {
+            (&mut a, &mut c, k, 0, 2)
+        } else {
+            (&mut b, &mut d, k - n, 1, 3)
+        };
         for i in 0..n {
-            a[(i, k)] = r[i];
-            err[0] = err[0].max((r[i] - r4[i]).abs());
+            top[(i, col)] = r[i];
+            err[e_top] = err[e_top].max((r[i] - r4[i]).abs());
         }
         for i in 0..no {
-            c[(i, k)] = r[n + i];
-            err[2] = err[2].max((r[n + i] - r4[n + i]).abs());
-        }
-    }
-    for k in 0..ni {
-        let h = step_for(w0[k]);
-        let (r, r4) = richardson(
-            |h| {
-                let mut dw = zero_w.clone();
-                dw[k] = h;
-                let (fp, yp) = ev.eval(&zero_d, &dw)?;
-                dw[k] = -h;
-                let (fm, ym) = ev.eval(&zero_d, &dw)?;
-                Ok(fp
-                    .iter()
-                    .zip(&fm)
-                    .chain(yp.iter().zip(&ym))
-                    .map(|(p, m)| (p - m) / (2.0 * h))
-                    .collect())
-            },
-            h,
-        )?;
-        for i in 0..n {
-            b[(i, k)] = r[i];
-            err[1] = err[1].max((r[i] - r4[i]).abs());
-        }
-        for i in 0..no {
-            d[(i, k)] = r[n + i];
-            err[3] = err[3].max((r[n + i] - r4[n + i]).abs());
+            bottom[(i, col)] = r[n + i];
+            err[e_bottom] = err[e_bottom].max((r[n + i] - r4[n + i]).abs());
         }
     }
     for (s, m) in scale.iter_mut().zip([&a, &b, &c, &d]) {

@@ -30,6 +30,26 @@ impl Model {
     }
 }
 
+/// The path and text of a data file `rel` (relative to `dir`) named by the
+/// model field `fp`.
+fn read_data_file(
+    dir: &Path,
+    rel: &str,
+    fp: &str,
+) -> Result<(std::path::PathBuf, String), ModelError> {
+    let full = dir.join(rel);
+    let text = std::fs::read_to_string(&full).map_err(|e| {
+        ModelError::new(
+            fp,
+            format!(
+                "expected a readable JSON file, found \"{}\": {e}",
+                full.display()
+            ),
+        )
+    })?;
+    Ok((full, text))
+}
+
 /// Reads every `flex.nodal_file` (relative to the model file) into
 /// `flex.nodal`, so that the specification is self-contained (the FMU's
 /// resources hold one file).
@@ -47,16 +67,7 @@ pub fn inline_nodal_files(spec: &mut ModelFile, model_path: &Path) -> Result<(),
                 "expected either nodal or nodal_file, found both",
             ));
         }
-        let full = dir.join(&rel);
-        let text = std::fs::read_to_string(&full).map_err(|e| {
-            ModelError::new(
-                &fp,
-                format!(
-                    "expected a readable JSON file, found \"{}\": {e}",
-                    full.display()
-                ),
-            )
-        })?;
+        let (full, text) = read_data_file(dir, &rel, &fp)?;
         let mut de = serde_json::Deserializer::from_str(&text);
         let nodal: schema::NodalSpec = serde_path_to_error::deserialize(&mut de).map_err(|e| {
             let at = e.path().to_string();
@@ -89,16 +100,7 @@ pub fn inline_sid_files(spec: &mut ModelFile, model_path: &Path) -> Result<(), M
                 "expected either sid or sid_file, found both",
             ));
         }
-        let full = dir.join(&rel);
-        let text = std::fs::read_to_string(&full).map_err(|e| {
-            ModelError::new(
-                &fp,
-                format!(
-                    "expected a readable JSON file, found \"{}\": {e}",
-                    full.display()
-                ),
-            )
-        })?;
+        let (full, text) = read_data_file(dir, &rel, &fp)?;
         let in_file = |at: &str, msg: &str| {
             let at = if at.is_empty() { "(root)" } else { at };
             ModelError::new(&fp, format!("in \"{}\" at {at}: {msg}", full.display()))
