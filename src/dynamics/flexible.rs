@@ -33,7 +33,6 @@ pub fn add_flexible_terms(model: &Model, ws: &mut Workspace, x: &[f64], j: usize
     let w = bk.omega_BN_N;
     let base = j * nu;
     let g = model.gravity;
-    let mz = ws.mz.as_mut_slice();
     // Particle sums (eq. (10.7)), reorganised so that the cost is
     // O(particles · n_m²) + O(|S|²) instead of O(particles · |S|²): with
     // V_k[a] = V_B[a] + W_B[a] × ρ_k and Φ̂_k,m = C ∂ρ_k/∂η_m,
@@ -84,31 +83,8 @@ pub fn add_flexible_terms(model: &Model, ws: &mut Workspace, x: &[f64], j: usize
             }
         }
     }
-    for &b in &body.support {
-        ws.col[b] = jm * ws.w[base + b];
-        ws.col2[b] = ws.w[base + b].cross(&s1);
-    }
-    for (ia, &a) in body.support.iter().enumerate() {
-        let (va, wa) = (ws.v[base + a], ws.w[base + a]);
-        let wxs_a = ws.col2[a];
-        let col_a = &mut mz[a * nz..a * nz + nz];
-        for &b in &body.support[..=ia] {
-            let vb = ws.v[base + b];
-            col_a[b] +=
-                msum * va.dot(&vb) + va.dot(&ws.col2[b]) + vb.dot(&wxs_a) + wa.dot(&ws.col[b]);
-        }
-        ws.qz[a] += va.dot(&fsum) + wa.dot(&tsum);
-    }
-    for m in 0..nm {
-        let col = &mut mz[(fu + m) * nz..(fu + m) * nz + nz];
-        for &a in &body.support {
-            col[a] += ws.v[base + a].dot(&ws.modal_a[m]) + ws.w[base + a].dot(&ws.modal_b[m]);
-        }
-        for n in 0..=m {
-            col[fu + n] += ws.modal_mm[m * nm + n];
-        }
-        ws.qz[fu + m] += ws.modal_q[m];
-    }
+    scatter_body_sums(ws, &body.support, base, fu, nm, msum, s1, jm, fsum, tsum);
+    let mz = ws.mz.as_mut_slice();
     // Rotary inertia, body components: h = I ω + Σ (I Ψ)_m η̇_m.
     let ri = &f.rot_inertia;
     if ri.amax() > 0.0 || f.rot_psi.iter().any(|v| v.amax() > 0.0) {
@@ -172,7 +148,6 @@ fn add_invariant_terms(
 ) {
     let l = ws.layout;
     let nu = l.nu;
-    let nz = ws.mz.nrows();
     let body = &model.bodies[j];
     let f = body.flex.as_ref().expect("a flexible body");
     let nm = f.n_modes;
@@ -226,17 +201,57 @@ fn add_invariant_terms(
             - (w_b.dot(&(r_m * w_b)) - w2 * r_m.trace())
             - 2.0 * w_b.dot(&cor);
     }
+    // Modal mass tr Q_mn + (ΨᵀIΨ)_mn (eq. (11.5)).
+    for m in 0..nm {
+        for n in 0..=m {
+            ws.modal_mm[m * nm + n] = f.modal_mass[(n, m)];
+        }
+    }
+    scatter_body_sums(
+        ws,
+        &body.support,
+        base,
+        fu,
+        nm,
+        inv.mass,
+        s1,
+        jm,
+        fsum,
+        tsum,
+    );
+}
+
+/// Scatters a flexible body's sums into the upper triangle of `ws.mz` and
+/// into `ws.qz` (eq. (10.7) reorganised, §10): with `V_a`, `W_a` the body
+/// origin's partial velocities,
+/// `M_ab += m V_a·V_b + V_a·(W_b × s) + V_b·(W_a × s) + W_aᵀ J W_b`,
+/// `Q_a += V_a·F + W_a·T`, and for mode `m` `M_am += V_a·A_m + W_a·B_m`,
+/// `M_mn += ws.modal_mm`, `Q_m += ws.modal_q` (`A_m`, `B_m` in
+/// `ws.modal_a`, `ws.modal_b`). `s`, `J`, `F`, `T` in N axes.
+#[allow(clippy::too_many_arguments)]
+fn scatter_body_sums(
+    ws: &mut Workspace,
+    support: &[usize],
+    base: usize,
+    fu: usize,
+    nm: usize,
+    msum: f64,
+    s1: Vector3<f64>,
+    jm: Matrix3<f64>,
+    fsum: Vector3<f64>,
+    tsum: Vector3<f64>,
+) {
+    let nz = ws.mz.nrows();
     let mz = ws.mz.as_mut_slice();
-    for &b in &body.support {
+    for &b in support {
         ws.col[b] = jm * ws.w[base + b];
         ws.col2[b] = ws.w[base + b].cross(&s1);
     }
-    let msum = inv.mass;
-    for (ia, &a) in body.support.iter().enumerate() {
+    for (ia, &a) in support.iter().enumerate() {
         let (va, wa) = (ws.v[base + a], ws.w[base + a]);
         let wxs_a = ws.col2[a];
         let col_a = &mut mz[a * nz..a * nz + nz];
-        for &b in &body.support[..=ia] {
+        for &b in &support[..=ia] {
             let vb = ws.v[base + b];
             col_a[b] +=
                 msum * va.dot(&vb) + va.dot(&ws.col2[b]) + vb.dot(&wxs_a) + wa.dot(&ws.col[b]);
@@ -245,12 +260,11 @@ fn add_invariant_terms(
     }
     for m in 0..nm {
         let col = &mut mz[(fu + m) * nz..(fu + m) * nz + nz];
-        for &a in &body.support {
+        for &a in support {
             col[a] += ws.v[base + a].dot(&ws.modal_a[m]) + ws.w[base + a].dot(&ws.modal_b[m]);
         }
-        // Modal mass tr Q_mn + (ΨᵀIΨ)_mn (eq. (11.5)).
         for n in 0..=m {
-            col[fu + n] += f.modal_mass[(n, m)];
+            col[fu + n] += ws.modal_mm[m * nm + n];
         }
         ws.qz[fu + m] += ws.modal_q[m];
     }
