@@ -145,16 +145,23 @@ fn compare(m: &Model, n: usize, seed: u64) -> (f64, f64, f64, f64) {
 /// modelling error (a missing gyroscopic term is of relative size ≥ 1e-4).
 const ACC_BOUND: f64 = 1e-11;
 
+/// [`compare`] at 100 random states, printed, with the accelerations and the
+/// motor torques within [`ACC_BOUND`] (the hinge and modal accelerations
+/// alone are asserted inside `compare`).
+fn assert_agreement(label: &str, m: &Model, seed: u64) {
+    let (ez, et, kappa, eu) = compare(m, 100, seed);
+    println!(
+        "{label}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
+    );
+    assert!(ez < ACC_BOUND, "{label}: accelerations differ by {ez:e}");
+    assert!(et < ACC_BOUND, "{label}: motor torques differ by {et:e}");
+}
+
 #[test]
 fn tree8_accelerations_agree_in_every_drive_mode() {
     for (k, drive) in DRIVES.into_iter().enumerate() {
         let m = tree8(drive);
-        let (ez, et, kappa, eu) = compare(&m, 100, 11 + k as u64);
-        println!(
-            "tree8 {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
-        );
-        assert!(ez < ACC_BOUND, "{drive:?}: accelerations differ by {ez:e}");
-        assert!(et < ACC_BOUND, "{drive:?}: motor torques differ by {et:e}");
+        assert_agreement(&format!("tree8 {drive:?}"), &m, 11 + k as u64);
     }
 }
 
@@ -209,12 +216,7 @@ fn tree8_flexible_accelerations_agree_in_every_drive_mode() {
     for (k, drive) in DRIVES.into_iter().enumerate() {
         let m = tree8_flexible(drive);
         assert_modal_state_nonzero(&m, 21 + k as u64);
-        let (ez, et, kappa, eu) = compare(&m, 100, 21 + k as u64);
-        println!(
-            "tree8_flexible {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
-        );
-        assert!(ez < ACC_BOUND, "{drive:?}: accelerations differ by {ez:e}");
-        assert!(et < ACC_BOUND, "{drive:?}: motor torques differ by {et:e}");
+        assert_agreement(&format!("tree8_flexible {drive:?}"), &m, 21 + k as u64);
     }
 }
 
@@ -228,12 +230,7 @@ fn space_robot_accelerations_agree_in_every_drive_mode() {
         s.gravity = [0.0, 0.0, -3.0];
         let m = build(&s);
         assert_modal_state_nonzero(&m, 31 + k as u64);
-        let (ez, et, kappa, eu) = compare(&m, 100, 31 + k as u64);
-        println!(
-            "space_robot {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
-        );
-        assert!(ez < ACC_BOUND, "{drive:?}: accelerations differ by {ez:e}");
-        assert!(et < ACC_BOUND, "{drive:?}: motor torques differ by {et:e}");
+        assert_agreement(&format!("space_robot {drive:?}"), &m, 31 + k as u64);
     }
 }
 
@@ -247,18 +244,7 @@ fn flexible_example_models_accelerations_agree_in_every_drive_mode() {
             s.gravity = [0.0, 0.0, -3.0];
             let m = build(&s);
             assert_modal_state_nonzero(&m, 41 + k as u64);
-            let (ez, et, kappa, eu) = compare(&m, 100, 41 + k as u64);
-            println!(
-                "{name} {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
-            );
-            assert!(
-                ez < ACC_BOUND,
-                "{name} {drive:?}: accelerations differ by {ez:e}"
-            );
-            assert!(
-                et < ACC_BOUND,
-                "{name} {drive:?}: motor torques differ by {et:e}"
-            );
+            assert_agreement(&format!("{name} {drive:?}"), &m, 41 + k as u64);
         }
     }
 }
@@ -270,18 +256,7 @@ fn bus_models_accelerations_agree_in_every_drive_mode() {
             let mut s = with_drive(spec_named(name), drive);
             s.gravity = [0.0, 0.0, -3.0];
             let m = build(&s);
-            let (ez, et, kappa, eu) = compare(&m, 100, 101 + k as u64);
-            println!(
-                "{name} {drive:?}: max rel Δż = {ez:.2e}, max rel Δu̇ = {eu:.2e}, max rel Δu_motor = {et:.2e}, κ(M) ≤ {kappa:.1e}"
-            );
-            assert!(
-                ez < ACC_BOUND,
-                "{name} {drive:?}: accelerations differ by {ez:e}"
-            );
-            assert!(
-                et < ACC_BOUND,
-                "{name} {drive:?}: motor torques differ by {et:e}"
-            );
+            assert_agreement(&format!("{name} {drive:?}"), &m, 101 + k as u64);
         }
     }
 }
