@@ -13,6 +13,7 @@
 //! a derivative slower than 20 ms is one call per batch.
 
 use gyroflex::dynamics::{self, Inputs, State};
+use gyroflex::examples::{rigid_tree, TREE_VSCMG};
 use gyroflex::model::{load, Model};
 use gyroflex::recursive;
 use std::fmt::Write as _;
@@ -24,40 +25,6 @@ mod timing;
 use timing::time_per_call;
 
 const SIZES: [usize; 9] = [1, 2, 4, 8, 16, 32, 64, 128, 256];
-
-/// A model of `n` bodies; body `k ≥ 1` hangs on `parent(k)` by a revolute
-/// hinge about x, y or z in turn, 0.6 m out along the hinge's normal; every
-/// body carries a VSCMG spinning at 300 rad/s with a moving gimbal.
-fn model(n: usize, parent: impl Fn(usize) -> usize) -> Model {
-    let mut t = String::from("name = \"scaling\"\ngravity = [0.0, 0.0, 0.0]\n");
-    for k in 0..n {
-        let axis = ["[1.0, 0.0, 0.0]", "[0.0, 1.0, 0.0]", "[0.0, 0.0, 1.0]"][k % 3];
-        let off = ["[0.0, 0.6, 0.0]", "[0.0, 0.0, 0.6]", "[0.6, 0.0, 0.0]"][k % 3];
-        let _ = write!(
-            t,
-            "[[body]]\nname = \"b{k}\"\nmass = 10.0\ncom = [0.1, 0.05, 0.0]\ninertia = [1.0, 1.2, 1.4]\n"
-        );
-        if k == 0 {
-            t.push_str(
-                "parent = \"ground\"\n[body.joint]\ntype = \"free\"\nu0 = [0.01, 0.0, 0.0, 0.01, -0.02, 0.03]\n",
-            );
-        } else {
-            let _ = write!(
-                t,
-                "parent = \"b{}\"\n[body.joint]\ntype = \"revolute\"\naxis = {axis}\nparent_frame = {{ position = {off} }}\nq0 = [0.1]\nu0 = [0.05]\nstiffness = [10.0]\n",
-                parent(k)
-            );
-        }
-        let _ = write!(
-            t,
-            "[[vscmg]]\nname = \"d{k}\"\nbody = \"b{k}\"\nposition = [0.0, 0.0, 0.1]\n{VSCMG}"
-        );
-    }
-    let spec = load::parse_str(&t, load::Format::Toml, "<scaling>").unwrap();
-    Model::from_spec(&spec).unwrap()
-}
-
-const VSCMG: &str = "gimbal_axis = [0.0, 0.0, 1.0]\nspin_axis = [1.0, 0.0, 0.0]\nmass = 1.0\nI_Gs = 0.002\nI_Gt = 0.002\nI_Gg = 0.003\nI_Ws = 0.01\nI_Wt = 0.006\ngamma0 = 0.2\ngamma_dot0 = 0.1\nOmega0 = 300.0\n";
 
 /// A model of `n` flexible bodies: body `k` is a 4 kg hub with a 0.6 m beam
 /// along its x axis (2 elements, 2 modes: 8 particles, geometric
@@ -92,7 +59,7 @@ fn flex_model(n: usize, parent: impl Fn(usize) -> usize) -> Model {
         );
         let _ = write!(
             t,
-            "[[vscmg]]\nname = \"d{k}\"\nbody = \"b{k}\"\nnode = \"n1\"\n{VSCMG}"
+            "[[vscmg]]\nname = \"d{k}\"\nbody = \"b{k}\"\nnode = \"n1\"\n{TREE_VSCMG}"
         );
     }
     let spec = load::parse_str(&t, load::Format::Toml, "<scaling_flex>").unwrap();
@@ -321,7 +288,7 @@ fn run(
 }
 
 fn main() {
-    let (cg, cr, tg, tr) = run("Rigid bodies, one VSCMG each", |n, p| model(n, p));
+    let (cg, cr, tg, tr) = run("Rigid bodies, one VSCMG each", |n, p| rigid_tree(n, p));
     let (fcg, fcr, ftg, ftr) = run(
         "Flexible bodies (2 modes each), one VSCMG each on a node",
         |n, p| flex_model(n, p),

@@ -5,7 +5,6 @@
 use gyroflex::model::schema::Formulation;
 use gyroflex::model::{load, Model};
 use gyroflex::simulation::{Simulation, AUTO_RECURSIVE_MIN_BODIES, AUTO_RECURSIVE_MIN_FLEX_BODIES};
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 fn model_path(name: &str) -> PathBuf {
@@ -20,39 +19,14 @@ fn with_formulation(m: &Model, f: Formulation) -> Model {
     Model::from_spec(&spec).unwrap()
 }
 
-/// A chain of `n` rigid bodies (the chain of `benches/scaling.rs`): a free
-/// root, revolute hinges about x, y, z in turn with springs, a VSCMG on
-/// every body; `formulation` left to its default unless given.
-fn chain(n: usize, formulation: Option<&str>) -> Model {
-    let mut t = String::from("name = \"chain\"\n");
-    if let Some(f) = formulation {
-        let _ = writeln!(t, "[solver]\nformulation = \"{f}\"");
+/// A chain of `n` rigid bodies (`examples::rigid_tree`, the chain of
+/// `benches/scaling.rs`); `formulation` left to its default unless given.
+fn chain(n: usize, formulation: Option<Formulation>) -> Model {
+    let m = gyroflex::examples::rigid_tree(n, |k| k - 1);
+    match formulation {
+        None => m,
+        Some(f) => with_formulation(&m, f),
     }
-    for k in 0..n {
-        let axis = ["[1.0, 0.0, 0.0]", "[0.0, 1.0, 0.0]", "[0.0, 0.0, 1.0]"][k % 3];
-        let off = ["[0.0, 0.6, 0.0]", "[0.0, 0.0, 0.6]", "[0.6, 0.0, 0.0]"][k % 3];
-        let _ = write!(
-            t,
-            "[[body]]\nname = \"b{k}\"\nmass = 10.0\ncom = [0.1, 0.05, 0.0]\ninertia = [1.0, 1.2, 1.4]\n"
-        );
-        if k == 0 {
-            t.push_str(
-                "parent = \"ground\"\n[body.joint]\ntype = \"free\"\nu0 = [0.01, 0.0, 0.0, 0.01, -0.02, 0.03]\n",
-            );
-        } else {
-            let _ = write!(
-                t,
-                "parent = \"b{}\"\n[body.joint]\ntype = \"revolute\"\naxis = {axis}\nparent_frame = {{ position = {off} }}\nq0 = [0.1]\nu0 = [0.05]\nstiffness = [10.0]\n",
-                k - 1
-            );
-        }
-        let _ = write!(
-            t,
-            "[[vscmg]]\nname = \"d{k}\"\nbody = \"b{k}\"\nposition = [0.0, 0.0, 0.1]\ngimbal_axis = [0.0, 0.0, 1.0]\nspin_axis = [1.0, 0.0, 0.0]\nmass = 1.0\nI_Gg = 0.003\nI_Ws = 0.01\nI_Wt = 0.006\ngamma0 = 0.2\ngamma_dot0 = 0.1\nOmega0 = 300.0\n"
-        );
-    }
-    let spec = load::parse_str(&t, load::Format::Toml, "<chain>").unwrap();
-    Model::from_spec(&spec).unwrap()
 }
 
 /// (a) Both formulations integrate the same ODE with the same RK4 steps, so
@@ -157,16 +131,16 @@ fn auto_chooses_by_size_and_support() {
         "recursive"
     );
     assert_eq!(
-        Simulation::new(chain(20, Some("global"))).formulation_in_use(),
+        Simulation::new(chain(20, Some(Formulation::Global))).formulation_in_use(),
         "global"
     );
     assert_eq!(
-        Simulation::new(chain(3, Some("recursive"))).formulation_in_use(),
+        Simulation::new(chain(3, Some(Formulation::Recursive))).formulation_in_use(),
         "recursive"
     );
     // And the 20-body chain integrates the same way under either.
     let mut r = Simulation::new(chain(20, None));
-    let mut g = Simulation::new(chain(20, Some("global")));
+    let mut g = Simulation::new(chain(20, Some(Formulation::Global)));
     r.advance_to(0.05).unwrap();
     g.advance_to(0.05).unwrap();
     for (x, y) in r.state.x.iter().zip(&g.state.x) {
