@@ -673,7 +673,19 @@ mod tests {
         );
         let logger = Logger {
             // SAFETY: see `record`.
-            logger: Some(unsafe { std::mem::transmute::<Six, _>(record) }),
+            logger: Some(unsafe {
+                std::mem::transmute::<
+                    Six,
+                    unsafe extern "C" fn(
+                        fmi2ComponentEnvironment,
+                        fmi2String,
+                        fmi2Status,
+                        fmi2String,
+                        fmi2String,
+                        ...
+                    ),
+                >(record)
+            }),
             env: std::ptr::null_mut(),
         };
         let inst = Box::new(Instance::from_model(
