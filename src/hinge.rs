@@ -4,7 +4,7 @@
 //! (in `F_{j-}`), and the coordinate rates (docs/derivation.md §3).
 
 use crate::math::rotation::{
-    quat_derivative, quat_from_axis_angle, quat_mul, quat_to_matrix, Quat,
+    quat_derivative, quat_from_axis_angle, quat_mul, quat_to_matrix, quat_to_rotation_vector, Quat,
 };
 use crate::model::{Joint, JointKind};
 use nalgebra::{Matrix3, Vector3};
@@ -120,6 +120,27 @@ pub fn hinge_motion(j: &Joint, q: &[f64], u: &[f64], m: &mut HingeMotion) {
         }
     }
     m.C_Fm_F = quat_to_matrix(&m.q_Fm_F);
+}
+
+/// Hinge spring deflection per speed index, eq. (3.4)–(3.5): `q − q_rest`
+/// for scalar coordinates, the rotation vector `θ` (in `F_j`) for the
+/// rotation of a quaternion hinge.
+pub fn hinge_deflection(j: &Joint, q: &[f64], out: &mut [f64]) {
+    match j.quat_offset() {
+        None => {
+            for k in 0..j.nu {
+                out[k] = q[k] - j.rest[k];
+            }
+        }
+        Some(qo) => {
+            let ro = j.rot_speed_offset().unwrap_or(0);
+            for k in 0..ro {
+                out[k] = q[k] - j.rest[k];
+            }
+            let th = quat_to_rotation_vector(&[q[qo], q[qo + 1], q[qo + 2], q[qo + 3]]);
+            out[ro..ro + 3].copy_from_slice(th.as_slice());
+        }
+    }
 }
 
 /// Coordinate rates `q̇ = f(q, u)`: `q̇ = u` for scalar coordinates and

@@ -5,29 +5,8 @@
 
 use super::state::Inputs;
 use super::workspace::Workspace;
-use crate::math::rotation::quat_to_rotation_vector;
-use crate::model::{Joint, Model};
-
-/// Hinge spring deflection per speed index, eq. (3.4)–(3.5): `q − q_rest`
-/// for scalar coordinates, the rotation vector `θ` (in `F_j`) for the
-/// rotation of a quaternion hinge.
-pub fn hinge_deflection(j: &Joint, q: &[f64], out: &mut [f64]) {
-    match j.quat_offset() {
-        None => {
-            for k in 0..j.nu {
-                out[k] = q[k] - j.rest[k];
-            }
-        }
-        Some(qo) => {
-            let ro = j.rot_speed_offset().unwrap_or(0);
-            for k in 0..ro {
-                out[k] = q[k] - j.rest[k];
-            }
-            let th = quat_to_rotation_vector(&[q[qo], q[qo + 1], q[qo + 2], q[qo + 3]]);
-            out[ro..ro + 3].copy_from_slice(th.as_slice());
-        }
-    }
-}
+use crate::hinge::hinge_deflection;
+use crate::model::Model;
 
 /// Fills the upper triangle of `ws.mz` from the kinematics of `ws`,
 /// eq. (6.2), except the flexible bodies' particle and rotary terms

@@ -2,8 +2,8 @@
 //! velocities (not from the mass matrix, so that they check it):
 //! momentum about the system centre of mass, energy (docs/derivation.md §8).
 
-use super::assemble::hinge_deflection;
 use super::workspace::Workspace;
+use crate::hinge::hinge_deflection;
 use crate::model::Model;
 use nalgebra::Vector3;
 

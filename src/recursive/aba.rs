@@ -10,10 +10,10 @@
 use super::flex::{cholesky_in_place, cholesky_solve, node_motion, point_kinematics};
 use super::spatial::{ang, join, motion_transform, skew, spatial_inertia};
 use super::support::{check_supported, Unsupported};
-use crate::dynamics::assemble::hinge_deflection;
 use crate::dynamics::state::state_derivative;
 use crate::dynamics::{DynamicsError, Inputs, StateLayout};
 use crate::flex::body::FlexBody;
+use crate::hinge::hinge_deflection;
 use crate::hinge::{hinge_motion, HingeMotion, MAX_HINGE_SPEEDS};
 use crate::model::{Channel, Model};
 use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6};

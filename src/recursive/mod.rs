@@ -4,7 +4,7 @@
 //!
 //! It shares with the global-matrix engine only the model, the hinge
 //! kinematics of [`crate::hinge`], the hinge spring deflection
-//! ([`crate::dynamics::assemble::hinge_deflection`]), the state layout and the
+//! ([`crate::hinge::hinge_deflection`]), the state layout and the
 //! inputs; every kinematic and dynamic quantity is computed here, per body
 //! frame, from the equations of `docs/recursive.md` (numbered (R1)… and cited
 //! beside the lines that implement them).

@@ -9,9 +9,7 @@
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 /// `ã`, the cross-product matrix: `ã b = a × b`.
-pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
-}
+pub use crate::math::skew;
 
 /// Transform of motion vectors from a parent frame P to a body frame B,
 /// eq. (R2): `X = [E 0; −r̃ E  E]` with `E = C_B_P` and `r` the position of
