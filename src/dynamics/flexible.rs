@@ -84,6 +84,9 @@ pub fn add_flexible_terms(model: &Model, ws: &mut Workspace, x: &[f64], j: usize
         }
     }
     scatter_body_sums(ws, &body.support, base, fu, nm, msum, s1, jm, fsum, tsum);
+    let modal_mm = std::mem::take(&mut ws.modal_mm);
+    add_modal_block(ws, fu, nm, |m, n| modal_mm[m * nm + n]);
+    ws.modal_mm = modal_mm;
     let mz = ws.mz.as_mut_slice();
     // Rotary inertia, body components: h = I ω + Σ (I Ψ)_m η̇_m.
     let ri = &f.rot_inertia;
@@ -201,12 +204,6 @@ fn add_invariant_terms(
             - (w_b.dot(&(r_m * w_b)) - w2 * r_m.trace())
             - 2.0 * w_b.dot(&cor);
     }
-    // Modal mass tr Q_mn + (ΨᵀIΨ)_mn (eq. (11.5)).
-    for m in 0..nm {
-        for n in 0..=m {
-            ws.modal_mm[m * nm + n] = f.modal_mass[(n, m)];
-        }
-    }
     scatter_body_sums(
         ws,
         &body.support,
@@ -219,6 +216,8 @@ fn add_invariant_terms(
         fsum,
         tsum,
     );
+    // Modal mass tr Q_mn + (ΨᵀIΨ)_mn (eq. (11.5)), constant.
+    add_modal_block(ws, fu, nm, |m, n| f.modal_mass[(n, m)]);
 }
 
 /// Scatters a flexible body's sums into the upper triangle of `ws.mz` and
@@ -226,8 +225,9 @@ fn add_invariant_terms(
 /// origin's partial velocities,
 /// `M_ab += m V_a·V_b + V_a·(W_b × s) + V_b·(W_a × s) + W_aᵀ J W_b`,
 /// `Q_a += V_a·F + W_a·T`, and for mode `m` `M_am += V_a·A_m + W_a·B_m`,
-/// `M_mn += ws.modal_mm`, `Q_m += ws.modal_q` (`A_m`, `B_m` in
-/// `ws.modal_a`, `ws.modal_b`). `s`, `J`, `F`, `T` in N axes.
+/// `Q_m += ws.modal_q` (`A_m`, `B_m` in `ws.modal_a`, `ws.modal_b`); the
+/// modal–modal block is the caller's ([`add_modal_block`]). `s`, `J`, `F`,
+/// `T` in N axes.
 #[allow(clippy::too_many_arguments)]
 fn scatter_body_sums(
     ws: &mut Workspace,
@@ -263,9 +263,18 @@ fn scatter_body_sums(
         for &a in support {
             col[a] += ws.v[base + a].dot(&ws.modal_a[m]) + ws.w[base + a].dot(&ws.modal_b[m]);
         }
-        for n in 0..=m {
-            col[fu + n] += ws.modal_mm[m * nm + n];
-        }
         ws.qz[fu + m] += ws.modal_q[m];
+    }
+}
+
+/// Adds the modal–modal block `M_mn` (`n ≤ m`, upper triangle) of a flexible
+/// body whose modal rates start at `fu`.
+fn add_modal_block(ws: &mut Workspace, fu: usize, nm: usize, mass: impl Fn(usize, usize) -> f64) {
+    let nz = ws.mz.nrows();
+    let mz = ws.mz.as_mut_slice();
+    for m in 0..nm {
+        for n in 0..=m {
+            mz[(fu + m) * nz + fu + n] += mass(m, n);
+        }
     }
 }

@@ -178,7 +178,8 @@ impl ModalInvariants {
 
     /// The deformed-body sums at `η`, `η̇` (body axes, eq. (11.3), (11.6)):
     /// `s = Σ mρ`, `ṡ = Σ mρ̇`, `J = Σ m(|ρ|²1 − ρρᵀ) + Σ I`,
-    /// `N = Σ m ρ ρ̇ᵀ` and `h_el = Σ m ρ × ρ̇ + Σ IΨ η̇`.
+    /// `N = Σ m ρ ρ̇ᵀ` and `h_el = Σ m ρ × ρ̇ + Σ IΨ η̇ = vee(Nᵀ − N) + Σ IΨ η̇`
+    /// (eq. (11.6)).
     #[inline]
     pub fn deformed(&self, eta: &[f64], eta_d: &[f64]) -> Deformed {
         let nm = eta.len();
@@ -187,21 +188,27 @@ impl ModalInvariants {
         let mut j = self.inertia;
         let mut n_mat = Matrix3::zeros();
         let mut y = Matrix3::zeros();
-        let mut h_el = Vector3::zeros();
+        let mut rot_h = Vector3::zeros();
         for m in 0..nm {
             s += self.shape[m] * eta[m];
             s_dot += self.shape[m] * eta_d[m];
             j += self.inertia1[m] * eta[m];
             n_mat += self.position_shape[m] * eta_d[m];
-            h_el += self.moment0[m] * eta_d[m];
+            rot_h += self.rotary_shape[m] * eta_d[m];
             for n in 0..nm {
                 let q = &self.shape_shape[m * nm + n];
                 y += q * (eta[m] * eta[n]);
                 n_mat += q * (eta[m] * eta_d[n]);
-                h_el += self.cross[m * nm + n] * (eta[m] * eta_d[n]);
             }
         }
         j += Matrix3::identity() * y.trace() - y;
+        // Σ m ρ × ρ̇ = vee(Σ m (ρ̇ρᵀ − ρρ̇ᵀ)) = vee(Nᵀ − N), since
+        // [a × b]× = b aᵀ − a bᵀ; plus the rotary part Σ IΨ η̇.
+        let h_el = Vector3::new(
+            n_mat[(1, 2)] - n_mat[(2, 1)],
+            n_mat[(2, 0)] - n_mat[(0, 2)],
+            n_mat[(0, 1)] - n_mat[(1, 0)],
+        ) + rot_h;
         Deformed {
             s,
             s_dot,
