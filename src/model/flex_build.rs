@@ -133,6 +133,7 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
         }
         let k = match (mode.frequency, mode.stiffness) {
             (Some(f), None) if f.is_finite() && f >= 0.0 => {
+                // K_mm = (2π f)² M_mm, eq. (10.8).
                 (2.0 * std::f64::consts::PI * f).powi(2) * mass
             }
             (None, Some(k)) if k.is_finite() && k >= 0.0 => k,

@@ -296,6 +296,7 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
             }
             DMatrix::from_fn(nm, nm, |m, n| {
                 if m == n {
+                    // K_mm = (2π f)² M_mm, eq. (10.8).
                     (2.0 * std::f64::consts::PI * f[m]).powi(2) * modal_mass[(m, m)]
                 } else {
                     0.0
@@ -316,6 +317,8 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
         }
     };
     let nodes = nodes(path, &s.nodes, nm)?;
+    // ω_m = √(K_mm / M_mm), eq. (10.8) (the natural frequency for diagonal
+    // K and M, the Rayleigh quotient of mode m otherwise).
     let omega = (0..nm)
         .map(|m| (stiffness[(m, m)] / modal_mass[(m, m)]).sqrt())
         .collect();
