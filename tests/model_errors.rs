@@ -652,3 +652,44 @@ fn documented_example_is_valid_in_both_formats() {
     want.sort();
     assert_eq!(got, want);
 }
+
+/// A bad value inside a nodal data file names the model's field, the data
+/// file and the field in it, in the same "expected …, found …" words as the
+/// model file (the loader reads nodal and SID files alike).
+#[test]
+fn bad_value_in_a_nodal_file_names_the_file_and_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        &dir,
+        "nd.json",
+        r#"{"nodes": [{"name": "a", "position": [0.0, 0.0, 0.0], "mass": "x"}], "modes": []}"#,
+    );
+    let model = r#"
+name = "n"
+[[body]]
+name = "bus"
+parent = "ground"
+mass = 10.0
+inertia = [1.0, 1.0, 1.0]
+[body.joint]
+type = "free"
+[[body]]
+name = "panel"
+parent = "bus"
+mass = 0.0
+inertia = [0.0, 0.0, 0.0]
+[body.joint]
+type = "fixed"
+[body.flex]
+nodal_file = "nd.json"
+"#;
+    let p = write(&dir, "m.toml", model);
+    let e = lib_error(&p);
+    assert_eq!(e.path, "body[1].flex.nodal_file", "{e}");
+    assert!(e.message.contains("nd.json"), "{e}");
+    assert!(
+        e.message
+            .contains("at nodes[0].mass: expected a number, found the string \"x\""),
+        "{e}"
+    );
+}

@@ -68,13 +68,9 @@ pub fn inline_nodal_files(spec: &mut ModelFile, model_path: &Path) -> Result<(),
             ));
         }
         let (full, text) = read_data_file(dir, &rel, &fp)?;
-        let mut de = serde_json::Deserializer::from_str(&text);
-        let nodal: schema::NodalSpec = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let at = e.path().to_string();
-            ModelError::new(
-                &fp,
-                format!("in \"{}\" at {at}: {}", full.display(), e.into_inner()),
-            )
+        let nodal: schema::NodalSpec = load::parse_json_data(&text).map_err(|(at, msg)| {
+            let at = if at.is_empty() { "(root)" } else { &at };
+            ModelError::new(&fp, format!("in \"{}\" at {at}: {msg}", full.display()))
         })?;
         f.nodal = Some(nodal);
     }
