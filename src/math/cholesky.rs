@@ -81,6 +81,7 @@ mod tests {
     #[test]
     fn rejects_indefinite() {
         let mut a = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
-        assert!(factor(&mut a, 2).is_err());
+        // The second pivot is 1 − 2² < 0.
+        assert_eq!(factor(&mut a, 2).unwrap_err().pivot, 1);
     }
 }

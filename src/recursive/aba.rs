@@ -7,7 +7,7 @@
 //! (6×6, or `n_m`-sized for a body of `n_m` modes), so the cost is linear in
 //! the number of bodies and devices.
 
-use super::flex::{cholesky_in_place, cholesky_solve, node_motion, point_kinematics};
+use super::flex::{node_motion, point_kinematics};
 use super::spatial::{ang, join, motion_transform, skew, spatial_inertia};
 use super::support::{check_supported, Unsupported};
 use crate::dynamics::state::state_derivative;
@@ -15,8 +15,9 @@ use crate::dynamics::{DynamicsError, Inputs, StateLayout};
 use crate::flex::body::FlexBody;
 use crate::hinge::hinge_deflection;
 use crate::hinge::{hinge_motion, HingeMotion, MAX_HINGE_SPEEDS};
+use crate::math::cholesky::{factor, solve_in_place};
 use crate::model::{Channel, Model};
-use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Cholesky, DMatrix, Matrix3, Matrix6, Vector3, Vector6};
 
 /// Motor torques of one device: applied (torque, servo channels) or required
 /// (prescribed, locked channels).
@@ -88,10 +89,11 @@ struct FlexScratch {
     i_psi: Vec<Vector3<f64>>,
     psi_i_psi: Vec<f64>,
     /// Rigid–elastic coupling columns `M_rη,m` (6 each), modal inertia
-    /// `M_ηη` (row-major, overwritten by its Cholesky factor), modal bias
-    /// `p_η` and modal forces `Q_η = −Kη − Dη̇`, eq. (R17)–(R19).
+    /// `M_ηη` (upper triangle, overwritten by its Cholesky factor,
+    /// `math::cholesky`), modal bias `p_η` and modal forces
+    /// `Q_η = −Kη − Dη̇`, eq. (R17)–(R19).
     bm: Vec<Vector6<f64>>,
-    c: Vec<f64>,
+    c: DMatrix<f64>,
     pe: Vec<f64>,
     qe: Vec<f64>,
     /// Rows of `M_ηη⁻¹ M_rηᵀ` and `M_ηη⁻¹ (Q_η − p_η)`, eq. (R20).
@@ -112,7 +114,7 @@ impl FlexScratch {
             i_psi,
             psi_i_psi,
             bm: vec![Vector6::zeros(); nm],
-            c: vec![0.0; nm * nm],
+            c: DMatrix::zeros(nm, nm),
             pe: vec![0.0; nm],
             qe: vec![0.0; nm],
             y: vec![Vector6::zeros(); nm],
@@ -490,7 +492,7 @@ pub fn accelerations(
                     top += icm;
                     fs.pe[m] += cols[m].dot(&pa);
                     for n in 0..=m {
-                        fs.c[m * nm + n] += cols[n].dot(&icm);
+                        fs.c[(n, m)] += cols[n].dot(&icm);
                     }
                 }
                 (ia, pa)
@@ -548,7 +550,7 @@ pub fn accelerations(
                     fs.bm[m] += xt * icm;
                     fs.pe[m] += cols[m].dot(&pa);
                     for n in 0..=m {
-                        fs.c[m * nm + n] += cols[n].dot(&icm);
+                        fs.c[(n, m)] += cols[n].dot(&icm);
                     }
                 }
             }
@@ -682,7 +684,7 @@ fn flexible_body(
             fs.bm[m] += join(&rho.cross(&sh), &sh) * pm;
             fs.pe[m] += sh.dot(&bk) * pm;
             for n in 0..=m {
-                fs.c[m * nm + n] += sh.dot(&fs.shape[n]) * pm;
+                fs.c[(n, m)] += sh.dot(&fs.shape[n]) * pm;
             }
         }
     }
@@ -693,7 +695,7 @@ fn flexible_body(
         let mut top = fs.bm[m].fixed_rows_mut::<3>(0);
         top += fs.i_psi[m];
         for n in 0..=m {
-            fs.c[m * nm + n] += fs.psi_i_psi[m * nm + n];
+            fs.c[(n, m)] += fs.psi_i_psi[m * nm + n];
         }
     }
     pn += w.cross(&h);
@@ -723,18 +725,18 @@ fn flexible_body(
 /// is not positive definite at pivot `m`.
 fn condense(fs: &mut FlexScratch, b: &mut BodyScratch) -> Result<(), usize> {
     let nm = fs.nm;
-    cholesky_in_place(&mut fs.c, nm)?;
+    factor(&mut fs.c, nm).map_err(|e| e.pivot)?;
     for m in 0..nm {
         fs.y0[m] = fs.qe[m] - fs.pe[m];
     }
-    cholesky_solve(&fs.c, nm, &mut fs.y0);
+    solve_in_place(&fs.c, nm, &mut fs.y0);
     // Y column by column (one per spatial component), with `pe` as the
     // right-hand side buffer (its values are consumed above).
     for r in 0..6 {
         for m in 0..nm {
             fs.pe[m] = fs.bm[m][r];
         }
-        cholesky_solve(&fs.c, nm, &mut fs.pe);
+        solve_in_place(&fs.c, nm, &mut fs.pe);
         for m in 0..nm {
             fs.y[m][r] = fs.pe[m];
         }
