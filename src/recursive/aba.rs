@@ -84,10 +84,6 @@ impl Default for BodyScratch {
 #[derive(Debug, Clone)]
 struct FlexScratch {
     nm: usize,
-    /// Rotary-inertia invariants from the particles, eq. (R18) (constant).
-    i_r: Matrix3<f64>,
-    i_psi: Vec<Vector3<f64>>,
-    psi_i_psi: Vec<f64>,
     /// Rigid–elastic coupling columns `M_rη,m` (6 each), modal inertia
     /// `M_ηη` (upper triangle, overwritten by its Cholesky factor,
     /// `math::cholesky`), modal bias `p_η` and modal forces
@@ -107,12 +103,8 @@ struct FlexScratch {
 impl FlexScratch {
     fn new(f: &FlexBody) -> FlexScratch {
         let nm = f.n_modes;
-        let (i_r, i_psi, psi_i_psi) = super::flex::rotary_invariants(f);
         FlexScratch {
             nm,
-            i_r,
-            i_psi,
-            psi_i_psi,
             bm: vec![Vector6::zeros(); nm],
             c: DMatrix::zeros(nm, nm),
             pe: vec![0.0; nm],
@@ -689,19 +681,21 @@ fn flexible_body(
         }
     }
     // Rotary inertia fixed in B, eq. (R18): h = I_r ω + Σ (IΨ)_m η̇_m.
-    let mut h = fs.i_r * w;
+    // The model's rotary invariants (`FlexBody::rot_*`), which
+    // `support::check_supported` has checked against the particles.
+    let mut h = f.rot_inertia * w;
     for m in 0..nm {
-        h += fs.i_psi[m] * eta_d[m];
+        h += f.rot_psi[m] * eta_d[m];
         let mut top = fs.bm[m].fixed_rows_mut::<3>(0);
-        top += fs.i_psi[m];
+        top += f.rot_psi[m];
         for n in 0..=m {
-            fs.c[(n, m)] += fs.psi_i_psi[m * nm + n];
+            fs.c[(n, m)] += f.rot_psi_psi[(n, m)];
         }
     }
     pn += w.cross(&h);
     let sx = skew(&s1);
     let mut blk = b.ia.fixed_view_mut::<3, 3>(0, 0);
-    blk += jm + fs.i_r;
+    blk += jm + f.rot_inertia;
     let mut blk = b.ia.fixed_view_mut::<3, 3>(0, 3);
     blk += sx;
     let mut blk = b.ia.fixed_view_mut::<3, 3>(3, 0);
