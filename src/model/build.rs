@@ -1,7 +1,7 @@
 //! Validation of a [`ModelFile`] and numbering of its bodies so that
 //! `c(j) < j` (contract §1), giving the immutable [`Model`].
 
-use super::error::ModelError;
+use super::error::{check_finite, err, ModelError};
 use super::flex_build::build_flex;
 use super::schema::{
     DeviceKind, DriveMode, FrameSpec, JointKind, JointSpec, ModelFile, ServoSpec, SimulationSpec,
@@ -201,10 +201,6 @@ impl Model {
     }
 }
 
-fn err(path: impl Into<String>, msg: impl Into<String>) -> ModelError {
-    ModelError::new(path, msg)
-}
-
 /// `v` is finite and `> 0` (false for NaN).
 fn positive_finite(v: f64) -> bool {
     v.is_finite() && v > 0.0
@@ -258,13 +254,6 @@ fn layout(kind: JointKind, coordinates: bool) -> &'static str {
         (JointKind::Free, true) => "[x, y, z, q0, q1, q2, q3]",
         (JointKind::Free, false) => "[vx, vy, vz, wx, wy, wz]",
     }
-}
-
-fn check_finite(path: &str, v: &[f64]) -> Result<(), ModelError> {
-    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-        return Err(err(path, format!("expected finite numbers, found {x}")));
-    }
-    Ok(())
 }
 
 fn fmt_vec(v: &[f64]) -> String {

@@ -42,3 +42,16 @@ impl fmt::Display for ModelError {
 }
 
 impl std::error::Error for ModelError {}
+
+/// A [`ModelError`] at `path` (shorthand for the validators).
+pub(crate) fn err(path: impl Into<String>, msg: impl Into<String>) -> ModelError {
+    ModelError::new(path, msg)
+}
+
+/// Every value of `v` is finite, else "expected finite numbers, found …".
+pub(crate) fn check_finite(path: &str, v: &[f64]) -> Result<(), ModelError> {
+    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+        return Err(err(path, format!("expected finite numbers, found {x}")));
+    }
+    Ok(())
+}

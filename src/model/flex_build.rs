@@ -1,21 +1,10 @@
 //! Validation of flexible-body data (contract §3) into a [`FlexBody`].
 
-use super::error::ModelError;
+use super::error::{check_finite, err, ModelError};
 use super::schema::{FlexSpec, NodalSpec};
 use crate::flex::beam::BeamSpec;
 use crate::flex::body::{beam_body, FlexBody, FlexNode, Particle};
 use nalgebra::{DMatrix, Matrix3, Vector3};
-
-fn err(path: impl Into<String>, msg: impl Into<String>) -> ModelError {
-    ModelError::new(path, msg)
-}
-
-fn finite(path: &str, v: &[f64]) -> Result<(), ModelError> {
-    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-        return Err(err(path, format!("expected finite numbers, found {x}")));
-    }
-    Ok(())
-}
 
 /// Relative size below which a mode shape counts as zero at the inboard
 /// node (the constrained-mode condition).
@@ -40,15 +29,15 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
                 format!("expected a unique node name, found \"{}\" twice", node.name),
             ));
         }
-        finite(&format!("{p}.position"), &node.position)?;
+        check_finite(&format!("{p}.position"), &node.position)?;
         if node.mass.is_nan() || node.mass < 0.0 || !node.mass.is_finite() {
             return Err(err(
                 format!("{p}.mass"),
                 format!("expected a finite mass >= 0 [kg], found {}", node.mass),
             ));
         }
-        finite(&format!("{p}.inertia"), &node.inertia)?;
-        finite(&format!("{p}.inertia_products"), &node.inertia_products)?;
+        check_finite(&format!("{p}.inertia"), &node.inertia)?;
+        check_finite(&format!("{p}.inertia_products"), &node.inertia_products)?;
         let [a, b, c] = node.inertia;
         let [xy, xz, yz] = node.inertia_products;
         let i = Matrix3::new(a, xy, xz, xy, b, yz, xz, yz, c);
@@ -69,7 +58,7 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
                     ),
                 ));
             }
-            finite(&format!("{mp}.phi"), mode.phi[k].as_slice())?;
+            check_finite(&format!("{mp}.phi"), mode.phi[k].as_slice())?;
             phi.push(Vector3::from(mode.phi[k]));
             match &mode.psi {
                 Some(ps) => {
@@ -79,7 +68,7 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
                             format!("expected one [x, y, z] per node ({nn}), found {}", ps.len()),
                         ));
                     }
-                    finite(&format!("{mp}.psi"), ps[k].as_slice())?;
+                    check_finite(&format!("{mp}.psi"), ps[k].as_slice())?;
                     psi.push(Vector3::from(ps[k]));
                 }
                 None => psi.push(Vector3::zeros()),
@@ -228,7 +217,7 @@ pub fn build_flex(
     }
     let mut body = if let Some(b) = &f.beam {
         let bp = format!("{fp}.beam");
-        finite(
+        check_finite(
             &bp,
             &[
                 b.length,
@@ -306,7 +295,7 @@ pub fn build_flex(
     };
     let nm = body.n_modes;
     if let Some(z) = &f.damping_ratio {
-        finite(&format!("{fp}.damping_ratio"), z)?;
+        check_finite(&format!("{fp}.damping_ratio"), z)?;
         if z.len() != 1 && z.len() != nm {
             return Err(err(
                 format!("{fp}.damping_ratio"),
@@ -333,7 +322,7 @@ pub fn build_flex(
                     format!("expected {nm} values (one per mode), found {}", v.len()),
                 ));
             }
-            finite(&format!("{fp}.{name}"), v)?;
+            check_finite(&format!("{fp}.{name}"), v)?;
             if dst == 0 {
                 body.eta0 = v.clone();
             } else {

@@ -2,22 +2,11 @@
 //! validation of a [`SidSpec`] into a [`FlexBody`], and the inverse, the
 //! SID file of a beam or nodal body (`gyroflex invariants`).
 
-use super::error::ModelError;
+use super::error::{check_finite, err, ModelError};
 use super::schema::{SidNodeSpec, SidSpec};
 use crate::flex::body::{FlexBody, FlexNode};
 use crate::flex::invariants::ModalInvariants;
 use nalgebra::{DMatrix, Matrix3, Vector3};
-
-fn err(path: impl Into<String>, msg: impl Into<String>) -> ModelError {
-    ModelError::new(path, msg)
-}
-
-fn finite(path: &str, v: &[f64]) -> Result<(), ModelError> {
-    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-        return Err(err(path, format!("expected finite numbers, found {x}")));
-    }
-    Ok(())
-}
 
 fn count(path: &str, what: &str, n: usize, found: usize) -> Result<(), ModelError> {
     if n != found {
@@ -31,7 +20,7 @@ fn count(path: &str, what: &str, n: usize, found: usize) -> Result<(), ModelErro
 
 fn mat3(path: &str, m: &[[f64; 3]; 3]) -> Result<Matrix3<f64>, ModelError> {
     for r in m {
-        finite(path, r)?;
+        check_finite(path, r)?;
     }
     Ok(Matrix3::from_fn(|i, j| m[i][j]))
 }
@@ -108,7 +97,7 @@ fn nodes(path: &str, ns: &[SidNodeSpec], nm: usize) -> Result<Vec<FlexNode>, Mod
                 format!("expected a unique node name, found \"{}\" twice", n.name),
             ));
         }
-        finite(&format!("{p}.position"), &n.position)?;
+        check_finite(&format!("{p}.position"), &n.position)?;
         count(
             &format!("{p}.phi"),
             "one [x, y, z] per mode",
@@ -117,7 +106,7 @@ fn nodes(path: &str, ns: &[SidNodeSpec], nm: usize) -> Result<Vec<FlexNode>, Mod
         )?;
         let mut phi = Vec::with_capacity(nm);
         for v in &n.phi {
-            finite(&format!("{p}.phi"), v)?;
+            check_finite(&format!("{p}.phi"), v)?;
             phi.push(Vector3::from(*v));
         }
         let psi = match &n.psi {
@@ -125,7 +114,7 @@ fn nodes(path: &str, ns: &[SidNodeSpec], nm: usize) -> Result<Vec<FlexNode>, Mod
                 count(&format!("{p}.psi"), "one [x, y, z] per mode", nm, ps.len())?;
                 let mut psi = Vec::with_capacity(nm);
                 for v in ps {
-                    finite(&format!("{p}.psi"), v)?;
+                    check_finite(&format!("{p}.psi"), v)?;
                     psi.push(Vector3::from(*v));
                 }
                 psi
@@ -154,7 +143,7 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
             format!("expected a finite mass > 0 [kg], found {}", s.mass),
         ));
     }
-    finite(&format!("{path}.first_moment"), &s.first_moment)?;
+    check_finite(&format!("{path}.first_moment"), &s.first_moment)?;
     let ip = format!("{path}.inertia");
     let inertia = mat3(&ip, &s.inertia)?;
     symmetric(&ip, &dm3(&inertia))?;
@@ -172,7 +161,7 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
     };
     let mut shape = Vec::with_capacity(nm);
     for v in &s.shape_integral {
-        finite(&format!("{path}.shape_integral"), v)?;
+        check_finite(&format!("{path}.shape_integral"), v)?;
         shape.push(Vector3::from(*v));
     }
     let pp = format!("{path}.position_shape_integral");
@@ -236,7 +225,7 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
         Some(v) => {
             count(&rsp, "one [x, y, z] per mode", nm, v.len())?;
             v.iter()
-                .map(|x| finite(&rsp, x).map(|_| Vector3::from(*x)))
+                .map(|x| check_finite(&rsp, x).map(|_| Vector3::from(*x)))
                 .collect::<Result<Vec<_>, _>>()?
         }
         None => vec![Vector3::zeros(); nm],
@@ -351,7 +340,7 @@ fn square(path: &str, rows: &[Vec<f64>], n: usize) -> Result<DMatrix<f64>, Model
     count(path, "one row per mode", n, rows.len())?;
     for (i, r) in rows.iter().enumerate() {
         count(&format!("{path}[{i}]"), "one value per mode", n, r.len())?;
-        finite(&format!("{path}[{i}]"), r)?;
+        check_finite(&format!("{path}[{i}]"), r)?;
     }
     let m = DMatrix::from_fn(n, n, |i, j| rows[i][j]);
     symmetric(path, &m)?;
