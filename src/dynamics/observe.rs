@@ -37,6 +37,29 @@ fn modal<'a>(f: &crate::flex::body::FlexBody, x: &'a [f64], nq: usize) -> (&'a [
     )
 }
 
+/// The bodies given by modal invariants (SID form) with their kinematics,
+/// flexible data, invariants and deformed sums at `x` (eq. (11.3), (11.6)).
+fn sid_bodies<'a>(
+    model: &'a Model,
+    ws: &'a Workspace,
+    x: &'a [f64],
+) -> impl Iterator<
+    Item = (
+        &'a super::workspace::BodyKinematics,
+        &'a crate::flex::body::FlexBody,
+        &'a crate::flex::invariants::ModalInvariants,
+        crate::flex::invariants::Deformed,
+    ),
+> + 'a {
+    let nq = ws.layout.nq;
+    model.bodies.iter().enumerate().filter_map(move |(j, b)| {
+        let f = b.flex.as_ref()?;
+        let inv = f.invariants.as_ref()?;
+        let (eta, eta_d) = modal(f, x, nq);
+        Some((&ws.bodies[j], f, inv, inv.deformed(eta, eta_d)))
+    })
+}
+
 /// Requires `ws` to hold the kinematics of state `x`.
 pub fn system_quantities(model: &Model, ws: &Workspace, x: &[f64]) -> SystemQuantities {
     let l = ws.layout;
@@ -72,17 +95,7 @@ pub fn system_quantities(model: &Model, ws: &Workspace, x: &[f64]) -> SystemQuan
     });
     // SID bodies from their invariants (eq. (11.11)): Σ m = m,
     // Σ m r = m r_B + C s, Σ m v = m v_B + ω × C s + C ṡ.
-    for (j, b) in model.bodies.iter().enumerate() {
-        let Some((fb, inv)) = b
-            .flex
-            .as_ref()
-            .and_then(|f| Some((f, f.invariants.as_ref()?)))
-        else {
-            continue;
-        };
-        let bk = &ws.bodies[j];
-        let (eta, eta_d) = modal(fb, x, l.nq);
-        let d = inv.deformed(eta, eta_d);
+    for (bk, _, inv, d) in sid_bodies(model, ws, x) {
         let s_n = bk.C_N_B * d.s;
         mass += inv.mass;
         first += bk.r_BN_N * inv.mass + s_n;
@@ -104,17 +117,7 @@ pub fn system_quantities(model: &Model, ws: &Workspace, x: &[f64]) -> SystemQuan
     //   H += m d × e + d × (ω × s + ṡ) + s × e + C (J ω + h_el),
     //   T += ½ (m |v_B|² + 2 v_B·(ω × s + ṡ) + ωᵀ J ω + 2 ω·h_el + η̇ᵀ M η̇),
     //   V −= g·(m r_B + s).
-    for (j, b) in model.bodies.iter().enumerate() {
-        let Some((fb, inv)) = b
-            .flex
-            .as_ref()
-            .and_then(|f| Some((f, f.invariants.as_ref()?)))
-        else {
-            continue;
-        };
-        let bk = &ws.bodies[j];
-        let (eta, eta_d) = modal(fb, x, l.nq);
-        let dd = inv.deformed(eta, eta_d);
+    for (bk, fb, inv, dd) in sid_bodies(model, ws, x) {
         let c = bk.C_N_B;
         let (s_n, sd_n) = (c * dd.s, c * dd.s_dot);
         let w_b = c.transpose() * bk.omega_BN_N;
@@ -122,6 +125,7 @@ pub fn system_quantities(model: &Model, ws: &Workspace, x: &[f64]) -> SystemQuan
         let d = bk.r_BN_N - r_c;
         let e = bk.v_BN_N - v_c;
         h += d.cross(&e) * inv.mass + d.cross(&rel_v) + s_n.cross(&e) + c * (dd.j * w_b + dd.h_el);
+        let (_, eta_d) = modal(fb, x, l.nq);
         let mut tm = 0.0;
         for m in 0..fb.n_modes {
             for n in 0..fb.n_modes {
