@@ -82,6 +82,43 @@ impl FlexBody {
         self.nodes.iter().position(|n| n.name == name)
     }
 
+    /// A body of `n_modes` modes from its mass data (particles, or the
+    /// invariants of a SID body), nodes, modal stiffness and frequencies;
+    /// no damping, zero initial state, offsets 0, no stiffening; the modal
+    /// mass and rotary invariants filled by [`FlexBody::finish`].
+    pub fn new(
+        n_modes: usize,
+        particles: Vec<Particle>,
+        nodes: Vec<FlexNode>,
+        stiffness: DMatrix<f64>,
+        omega: Vec<f64>,
+        invariants: Option<ModalInvariants>,
+    ) -> FlexBody {
+        let nm = n_modes;
+        let mut body = FlexBody {
+            n_modes: nm,
+            particles,
+            nodes,
+            stiffness,
+            damping: DMatrix::zeros(nm, nm),
+            modal_mass: DMatrix::zeros(nm, nm),
+            omega,
+            sensors: Vec::new(),
+            eta0: vec![0.0; nm],
+            eta_dot0: vec![0.0; nm],
+            geometric_stiffening: false,
+            fs_axis: Vector3::zeros(),
+            q_offset: 0,
+            u_offset: 0,
+            rot_inertia: Matrix3::zeros(),
+            rot_psi: Vec::new(),
+            rot_psi_psi: DMatrix::zeros(nm, nm),
+            invariants,
+        };
+        body.finish();
+        body
+    }
+
     /// Fills the modal mass and rotary invariants from the particles (from
     /// the invariants, eq. (11.5), for a SID body).
     pub fn finish(&mut self) {
@@ -355,27 +392,9 @@ pub fn beam_body(spec: &BeamSpec) -> Result<(FlexBody, BeamFe, BeamModes), Strin
         nm,
         modes.omega.iter().map(|w| w * w),
     ));
-    let mut body = FlexBody {
-        n_modes: nm,
-        particles,
-        nodes,
-        stiffness,
-        damping: DMatrix::zeros(nm, nm),
-        modal_mass: DMatrix::zeros(nm, nm),
-        omega: modes.omega.clone(),
-        sensors: Vec::new(),
-        eta0: vec![0.0; nm],
-        eta_dot0: vec![0.0; nm],
-        geometric_stiffening: true,
-        fs_axis: x,
-        q_offset: 0,
-        u_offset: 0,
-        rot_inertia: Matrix3::zeros(),
-        rot_psi: Vec::new(),
-        rot_psi_psi: DMatrix::zeros(nm, nm),
-        invariants: None,
-    };
-    body.finish();
+    let mut body = FlexBody::new(nm, particles, nodes, stiffness, modes.omega.clone(), None);
+    body.geometric_stiffening = true;
+    body.fs_axis = x;
     Ok((body, fe, modes))
 }
 

@@ -284,26 +284,14 @@ mod tests {
                 }
             })
             .collect();
-        FlexBody {
-            n_modes: nm,
+        FlexBody::new(
+            nm,
             particles,
-            nodes: Vec::new(),
-            stiffness: DMatrix::zeros(nm, nm),
-            damping: DMatrix::zeros(nm, nm),
-            modal_mass: DMatrix::zeros(nm, nm),
-            omega: vec![0.0; nm],
-            sensors: Vec::new(),
-            eta0: vec![0.0; nm],
-            eta_dot0: vec![0.0; nm],
-            geometric_stiffening: false,
-            fs_axis: Vector3::zeros(),
-            q_offset: 0,
-            u_offset: 0,
-            rot_inertia: Matrix3::zeros(),
-            rot_psi: Vec::new(),
-            rot_psi_psi: DMatrix::zeros(nm, nm),
-            invariants: None,
-        }
+            Vec::new(),
+            DMatrix::zeros(nm, nm),
+            vec![0.0; nm],
+            None,
+        )
     }
 
     /// The deformed sums from the invariants (eq. (11.3)–(11.7)) equal the

@@ -90,27 +90,14 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
             fs: None,
         });
     }
-    let mut body = FlexBody {
-        n_modes: nm,
+    let mut body = FlexBody::new(
+        nm,
         particles,
         nodes,
-        stiffness: DMatrix::zeros(nm, nm),
-        damping: DMatrix::zeros(nm, nm),
-        modal_mass: DMatrix::zeros(nm, nm),
-        omega: vec![0.0; nm],
-        sensors: Vec::new(),
-        eta0: vec![0.0; nm],
-        eta_dot0: vec![0.0; nm],
-        geometric_stiffening: false,
-        fs_axis: Vector3::zeros(),
-        q_offset: 0,
-        u_offset: 0,
-        rot_inertia: Matrix3::zeros(),
-        rot_psi: Vec::new(),
-        rot_psi_psi: DMatrix::zeros(nm, nm),
-        invariants: None,
-    };
-    body.finish();
+        DMatrix::zeros(nm, nm),
+        vec![0.0; nm],
+        None,
+    );
     for (m, mode) in n.modes.iter().enumerate() {
         let mp = format!("{path}.modes[{m}]");
         let mass = body.modal_mass[(m, m)];

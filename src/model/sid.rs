@@ -311,28 +311,14 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
     let omega = (0..nm)
         .map(|m| (stiffness[(m, m)] / modal_mass[(m, m)]).sqrt())
         .collect();
-    let mut body = FlexBody {
-        n_modes: nm,
-        particles: Vec::new(),
+    Ok(FlexBody::new(
+        nm,
+        Vec::new(),
         nodes,
         stiffness,
-        damping: DMatrix::zeros(nm, nm),
-        modal_mass: DMatrix::zeros(nm, nm),
         omega,
-        sensors: Vec::new(),
-        eta0: vec![0.0; nm],
-        eta_dot0: vec![0.0; nm],
-        geometric_stiffening: false,
-        fs_axis: Vector3::zeros(),
-        q_offset: 0,
-        u_offset: 0,
-        rot_inertia: Matrix3::zeros(),
-        rot_psi: Vec::new(),
-        rot_psi_psi: DMatrix::zeros(nm, nm),
-        invariants: Some(inv),
-    };
-    body.finish();
-    Ok(body)
+        Some(inv),
+    ))
 }
 
 /// An n×n symmetric matrix given as rows.

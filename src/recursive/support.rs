@@ -325,35 +325,22 @@ mod tests {
     use nalgebra::{DMatrix, Matrix3, Vector3};
 
     fn body() -> FlexBody {
-        let mut f = FlexBody {
-            n_modes: 1,
-            particles: vec![Particle {
-                r_PB_B: Vector3::new(1.0, 0.0, 0.0),
-                mass: 2.0,
-                I_B: Matrix3::identity() * 0.1,
-                phi: vec![Vector3::new(0.0, 1.0, 0.0)],
-                psi: vec![Vector3::new(0.0, 0.0, 1.0)],
-                fs: None,
-            }],
-            nodes: Vec::new(),
-            stiffness: DMatrix::identity(1, 1),
-            damping: DMatrix::zeros(1, 1),
-            modal_mass: DMatrix::zeros(1, 1),
-            omega: vec![1.0],
-            sensors: Vec::new(),
-            eta0: vec![0.0],
-            eta_dot0: vec![0.0],
-            geometric_stiffening: false,
-            fs_axis: Vector3::x(),
-            q_offset: 0,
-            u_offset: 0,
-            invariants: None,
-            rot_inertia: Matrix3::zeros(),
-            rot_psi: Vec::new(),
-            rot_psi_psi: DMatrix::zeros(1, 1),
+        let particle = Particle {
+            r_PB_B: Vector3::new(1.0, 0.0, 0.0),
+            mass: 2.0,
+            I_B: Matrix3::identity() * 0.1,
+            phi: vec![Vector3::new(0.0, 1.0, 0.0)],
+            psi: vec![Vector3::new(0.0, 0.0, 1.0)],
+            fs: None,
         };
-        f.finish();
-        f
+        FlexBody::new(
+            1,
+            vec![particle],
+            Vec::new(),
+            DMatrix::identity(1, 1),
+            vec![1.0],
+            None,
+        )
     }
 
     /// A particle body is accepted; one without particles (mass data given
