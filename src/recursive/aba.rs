@@ -435,38 +435,33 @@ pub fn accelerations(
         ds.zeta_g = w_b.cross(&g) * gdot[i];
         ds.zeta_w = w_g.cross(&s) * om[i];
         // Rotor, eq. (R11).
-        let (ia_w, pa_w) = if d.wheel.is_kinematic() {
-            let omega_dot = wheel_known(d.wheel, inputs.omega_dot_cmd[i]);
-            (ds.i_w, ds.p_w + ds.i_w * (ds.zeta_w + s * omega_dot))
-        } else {
-            ds.u_w_vec = ds.i_w * s;
-            ds.d_w = s.dot(&ds.u_w_vec);
-            if ds.d_w.is_nan() || ds.d_w <= 0.0 {
-                return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: nu + nd + i });
-            }
-            ds.uu_w = torques.u_s - s.dot(&ds.p_w);
-            let ia = ds.i_w - ds.u_w_vec * ds.u_w_vec.transpose() / ds.d_w;
-            (
-                ia,
-                ds.p_w + ia * ds.zeta_w + ds.u_w_vec * (ds.uu_w / ds.d_w),
-            )
-        };
-        // Gimbal, eq. (R12).
-        let ia_gA = ds.i_g + ia_w;
-        let pa_gA = ds.p_g + pa_w;
-        let (ia_g, pa_g) = if d.gimbal.is_kinematic() {
-            // A prescribed or locked gimbal has γ̈ = 0 between input updates.
-            (ia_gA, pa_gA + ia_gA * ds.zeta_g)
-        } else {
-            ds.u_g_vec = ia_gA * g;
-            ds.d_g = g.dot(&ds.u_g_vec);
-            if ds.d_g.is_nan() || ds.d_g <= 0.0 {
-                return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: nu + i });
-            }
-            ds.uu_g = torques.u_g - g.dot(&pa_gA);
-            let ia = ia_gA - ds.u_g_vec * ds.u_g_vec.transpose() / ds.d_g;
-            (ia, pa_gA + ia * ds.zeta_g + ds.u_g_vec * (ds.uu_g / ds.d_g))
-        };
+        let wheel_acc = d
+            .wheel
+            .is_kinematic()
+            .then(|| wheel_known(d.wheel, inputs.omega_dot_cmd[i]));
+        let (ia_w, pa_w) = rotational_leaf(
+            ds.i_w,
+            ds.p_w,
+            &s,
+            &ds.zeta_w,
+            torques.u_s,
+            wheel_acc,
+            (&mut ds.u_w_vec, &mut ds.d_w, &mut ds.uu_w),
+        )
+        .map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite { pivot: nu + nd + i })?;
+        // Gimbal, eq. (R12): a prescribed or locked gimbal has γ̈ = 0
+        // between input updates.
+        let gimbal_acc = d.gimbal.is_kinematic().then_some(0.0);
+        let (ia_g, pa_g) = rotational_leaf(
+            ds.i_g + ia_w,
+            ds.p_g + pa_w,
+            &g,
+            &ds.zeta_g,
+            torques.u_g,
+            gimbal_acc,
+            (&mut ds.u_g_vec, &mut ds.d_g, &mut ds.uu_g),
+        )
+        .map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite { pivot: nu + i })?;
         // Massless leaves at the node: pure torques, eq. (R13); on a
         // flexible node through the node's rotation, eq. (R22):
         // α_n = Rᵀ(α_B + Σ N_ω,m η̈_m + ζ_n).
@@ -600,18 +595,15 @@ pub fn accelerations(
             _ => ang(&ws.bodies[d.body].acc),
         };
         let a1_g = al_b + ds.zeta_g;
-        let gdd = if d.gimbal.is_kinematic() {
-            0.0
-        } else {
-            (ds.uu_g - ds.u_g_vec.dot(&a1_g)) / ds.d_g
-        };
+        let gimbal_acc = d.gimbal.is_kinematic().then_some(0.0);
+        let gdd = leaf_acceleration(gimbal_acc, ds.uu_g, &ds.u_g_vec, ds.d_g, &a1_g);
         let al_g = a1_g + ds.g * gdd;
         let a1_w = al_g + ds.zeta_w;
-        let omd = if d.wheel.is_kinematic() {
-            wheel_known(d.wheel, inputs.omega_dot_cmd[i])
-        } else {
-            (ds.uu_w - ds.u_w_vec.dot(&a1_w)) / ds.d_w
-        };
+        let wheel_acc = d
+            .wheel
+            .is_kinematic()
+            .then(|| wheel_known(d.wheel, inputs.omega_dot_cmd[i]));
+        let omd = leaf_acceleration(wheel_acc, ds.uu_w, &ds.u_w_vec, ds.d_w, &a1_w);
         let al_w = a1_w + ds.s * omd;
         ws.zdot[nu + i] = gdd;
         ws.zdot[nu + nd + i] = omd;
@@ -750,6 +742,48 @@ fn wheel_known(c: Channel, cmd: f64) -> f64 {
     } else {
         0.0
     }
+}
+
+/// One rotational 1-dof leaf (a rotor on its gimbal, eq. (R11), or a gimbal
+/// with its rotor on the node, eq. (R12)) of articulated inertia `ia` and
+/// bias `pa` about `axis`, with velocity-product acceleration `zeta`: for a
+/// free channel driven by `tau`, `U = I axis`, `D = axis·U`,
+/// `u = tau − axis·p`, `Iᵃ = I − U Uᵀ/D`, `pᵃ = p + Iᵃ ζ + U u/D` (stored
+/// in `(U, D, u)`); for a kinematic channel of known acceleration `a`,
+/// `Iᵃ = I`, `pᵃ = p + I (ζ + axis a)`. `Err` when `D` is not positive.
+fn rotational_leaf(
+    ia: Matrix3<f64>,
+    pa: Vector3<f64>,
+    axis: &Vector3<f64>,
+    zeta: &Vector3<f64>,
+    tau: f64,
+    known: Option<f64>,
+    (u_vec, d, uu): (&mut Vector3<f64>, &mut f64, &mut f64),
+) -> Result<(Matrix3<f64>, Vector3<f64>), ()> {
+    if let Some(a) = known {
+        return Ok((ia, pa + ia * (zeta + axis * a)));
+    }
+    *u_vec = ia * axis;
+    *d = axis.dot(u_vec);
+    if d.is_nan() || *d <= 0.0 {
+        return Err(());
+    }
+    *uu = tau - axis.dot(&pa);
+    let i_a = ia - *u_vec * u_vec.transpose() / *d;
+    Ok((i_a, pa + i_a * zeta + *u_vec * (*uu / *d)))
+}
+
+/// The leaf's acceleration in the outward pass (eq. (R11)–(R12)): the known
+/// one of a kinematic channel, else `(u − U·a₁)/D` with `a₁` the leaf's
+/// acceleration at zero relative acceleration.
+fn leaf_acceleration(
+    known: Option<f64>,
+    uu: f64,
+    u_vec: &Vector3<f64>,
+    d: f64,
+    a1: &Vector3<f64>,
+) -> f64 {
+    known.unwrap_or_else(|| (uu - u_vec.dot(a1)) / d)
 }
 
 /// State derivative `ẋ = f(x, inputs)` (same layout and signature as
