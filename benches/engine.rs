@@ -12,10 +12,10 @@
 //! Timing: each figure is the median over 15 batches, each batch long enough
 //! (≥ 20 ms) that timer resolution does not matter; a warm-up batch first.
 
-use gyroflex::dynamics::derivative;
 use gyroflex::model::schema::Method;
 use gyroflex::model::{load, Model};
-use gyroflex::simulation::Simulation;
+use gyroflex::simulation::{Engine, Simulation};
+use gyroflex::system::{derivative, Inputs};
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -41,10 +41,10 @@ fn real_time_factor(m: Model, span: f64) -> f64 {
         let mut sim = Simulation::new(m.clone());
         let t = Instant::now();
         let mut k = 0;
-        while sim.state.t < span - 1e-12 {
+        while sim.state().t < span - 1e-12 {
             k += 1;
             sim.advance_to(0.1 * k as f64).unwrap();
-            black_box(sim.evaluate().unwrap());
+            black_box(sim.quantities().unwrap());
         }
         best = best.min(t.elapsed().as_secs_f64());
     }
@@ -72,19 +72,18 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|---|---|---|");
     for p in &paths {
         let m = model(p, Method::Rk4, 1e-10);
-        let mut sim = Simulation::new(m.clone());
-        let x = sim.state.x.clone();
+        let x = gyroflex::system::State::initial(&m).x;
+        let inputs = Inputs::new(&m);
         let mut dx = vec![0.0; x.len()];
+        let mut global = Engine::global(&m);
         let t_der = time_per_call(|| {
-            derivative(&sim.model, &mut sim.ws, &sim.inputs, black_box(&x), &mut dx).unwrap();
+            derivative(&mut global, &m, &inputs, black_box(&x), &mut dx).unwrap();
             black_box(&dx);
         });
-        let t_rec = match gyroflex::recursive::Workspace::try_new(&m) {
+        let t_rec = match Engine::recursive(&m) {
             Ok(mut rw) => {
-                let inputs = gyroflex::dynamics::Inputs::new(&m);
                 let t = time_per_call(|| {
-                    gyroflex::recursive::derivative(&m, &mut rw, &inputs, black_box(&x), &mut dx)
-                        .unwrap();
+                    derivative(&mut rw, &m, &inputs, black_box(&x), &mut dx).unwrap();
                     black_box(&dx);
                 });
                 format!("{:.2} µs", t * 1e6)
@@ -149,11 +148,12 @@ fn sid_vs_particles(dir: &std::path::Path) {
         ),
         ("modal invariants (SID files)", sid),
     ] {
-        let mut sim = Simulation::new(Model::from_spec(&spec).unwrap());
-        let x = sim.state.x.clone();
+        let m = Model::from_spec(&spec).unwrap();
+        let (x, inputs) = (gyroflex::system::State::initial(&m).x, Inputs::new(&m));
         let mut dx = vec![0.0; x.len()];
+        let mut global = Engine::global(&m);
         let t = time_per_call(|| {
-            derivative(&sim.model, &mut sim.ws, &sim.inputs, black_box(&x), &mut dx).unwrap();
+            derivative(&mut global, &m, &inputs, black_box(&x), &mut dx).unwrap();
             black_box(&dx);
         });
         println!("| {label} | {:.2} µs |", t * 1e6);

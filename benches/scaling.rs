@@ -1,21 +1,28 @@
 //! `cargo bench --bench scaling`: time of one state derivative of the
-//! global-matrix formulation (`gyroflex::dynamics::derivative`) and of the
-//! recursive one (`gyroflex::recursive::derivative`) for chains and binary
+//! global-matrix formulation and of the recursive one (both through
+//! `gyroflex::system::derivative`) for chains and binary
 //! trees of 1…256 bodies with one VSCMG on every body: rigid bodies (a free
 //! root, revolute hinges of alternating axes), and flexible bodies (the same
 //! hinges, each body a hub with a beam of 2 modes, children and the VSCMG on
 //! the beam's nodes). Prints a Markdown table per kind, the fitted exponents
 //! `t ∝ n^p` (least squares of log t against log n over n ≥ 16) and the
-//! crossover size, and writes the log–log plot `docs/scaling.svg`.
+//! crossover size, and writes the log–log plot `docs/scaling.svg`. Then the
+//! time of one communication point (one RK4 step of 1 ms plus every output
+//! of the variable table) of a simulation on the flexible chain with each
+//! formulation, its fitted exponent, and the plot
+//! `docs/communication_point.svg` (docs/recursive.md §7).
 //!
 //! Timing: each figure is the median over 15 batches, each batch long enough
 //! (≥ 20 ms) that timer resolution does not matter (as `benches/engine.rs`);
 //! a derivative slower than 20 ms is one call per batch.
 
-use gyroflex::dynamics::{self, Inputs, State};
 use gyroflex::examples::{rigid_tree, TREE_VSCMG};
+use gyroflex::model::schema::Method;
 use gyroflex::model::{load, Model};
 use gyroflex::recursive;
+use gyroflex::simulation::{Engine, Simulation};
+use gyroflex::system::{derivative, Inputs, State};
+use gyroflex::variables::VariableTable;
 use std::fmt::Write as _;
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -72,15 +79,15 @@ fn time_both(m: &Model) -> (f64, f64, f64) {
     let x = State::initial(m).x;
     let inputs = Inputs::new(m);
     let mut dx = vec![0.0; x.len()];
-    let mut gws = dynamics::Workspace::new(m);
+    let mut gws = Engine::global(m);
     let tg = time_per_call(|| {
-        dynamics::derivative(m, &mut gws, &inputs, black_box(&x), &mut dx).unwrap();
+        derivative(&mut gws, m, &inputs, black_box(&x), &mut dx).unwrap();
         black_box(&dx);
     });
     let dx_global = dx.clone();
-    let mut rws = recursive::Workspace::new(m);
+    let mut rws = Engine::recursive(m).unwrap();
     let tr = time_per_call(|| {
-        recursive::derivative(m, &mut rws, &inputs, black_box(&x), &mut dx).unwrap();
+        derivative(&mut rws, m, &inputs, black_box(&x), &mut dx).unwrap();
         black_box(&dx);
     });
     // The two timed computations are the same dynamics: they differ by
@@ -98,6 +105,55 @@ fn time_both(m: &Model) -> (f64, f64, f64) {
         m.name
     );
     (tg, tr, diff / scale)
+}
+
+/// Seconds per communication point of a simulation of `m` with `engine`:
+/// one RK4 step of 1 ms, then every output of the variable table (the
+/// evaluation at the new state, as the FMU's `fmi2DoStep` and `simulate`
+/// do).
+fn time_communication_point(m: &Model, engine: Engine) -> f64 {
+    let mut m = m.clone();
+    m.solver.method = Method::Rk4;
+    m.solver.step = 1e-3;
+    let outputs: Vec<_> = VariableTable::new(&m)
+        .outputs()
+        .map(|(_, v)| v.var)
+        .collect();
+    let mut sim = Simulation::with_engine(m, engine);
+    let mut k = 0u64;
+    time_per_call(|| {
+        k += 1;
+        sim.advance_to(1e-3 * k as f64).unwrap();
+        let out = sim.evaluate().unwrap();
+        black_box(outputs.iter().map(|&v| out.read(v)).sum::<f64>());
+    })
+}
+
+/// The communication-point table of the flexible chain; returns (global,
+/// recursive) seconds per point.
+fn communication_points() -> (Vec<f64>, Vec<f64>) {
+    println!("Communication point (RK4 step of 1 ms + all outputs), flexible chain");
+    println!();
+    println!("| n | outputs | global µs | recursive µs |");
+    println!("|---|---|---|---|");
+    let (mut g, mut r) = (Vec::new(), Vec::new());
+    for &n in &SIZES {
+        let chain = flex_model(n, |k| k - 1);
+        let no = VariableTable::new(&chain).outputs().count();
+        let tg = time_communication_point(&chain, Engine::global(&chain));
+        let tr = time_communication_point(&chain, Engine::recursive(&chain).unwrap());
+        println!("| {n} | {no} | {:.2} | {:.2} |", tg * 1e6, tr * 1e6);
+        g.push(tg);
+        r.push(tr);
+    }
+    println!();
+    println!(
+        "Fitted exponents (t ∝ n^p, n ≥ 16): global {:.2}, recursive {:.2}",
+        exponent(&g),
+        exponent(&r)
+    );
+    println!();
+    (g, r)
 }
 
 /// Least-squares slope of log t against log n over n ≥ 16.
@@ -311,9 +367,9 @@ fn main() {
             // A SID body: the recursion refuses it (docs/recursive.md §8).
             let x = State::initial(&m).x;
             let (inputs, mut dx) = (Inputs::new(&m), vec![0.0; x.len()]);
-            let mut gws = dynamics::Workspace::new(&m);
+            let mut gws = Engine::global(&m);
             let g = time_per_call(|| {
-                dynamics::derivative(&m, &mut gws, &inputs, black_box(&x), &mut dx).unwrap();
+                derivative(&mut gws, &m, &inputs, black_box(&x), &mut dx).unwrap();
                 black_box(&dx);
             });
             println!(
@@ -346,6 +402,15 @@ fn main() {
         ("rigid tree, rec.", "#93b8d6", "6 4", 1.2, &tr),
     ]);
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs/scaling.svg");
+    std::fs::write(&path, plot).unwrap();
+    println!("Plot written to {}", path.display());
+    println!();
+    let (pg, pr) = communication_points();
+    let plot = svg(&[
+        ("flex chain, global", "#c0392b", "none", 2.5, &pg),
+        ("flex chain, rec.", "#2471a3", "none", 2.5, &pr),
+    ]);
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs/communication_point.svg");
     std::fs::write(&path, plot).unwrap();
     println!("Plot written to {}", path.display());
 }

@@ -23,4 +23,5 @@ pub mod parameters;
 pub mod recursive;
 pub mod scenarios;
 pub mod simulation;
+pub mod system;
 pub mod variables;

@@ -837,7 +837,7 @@ mod tests {
         // All bending stiffnesses ×4: the first (bending) frequency ×2, to
         // the eigensolver's round-off (bound 1e-9).
         assert!((f2.omega[0] / f1.omega[0] - 2.0).abs() < 1e-9);
-        let x = crate::dynamics::State::initial(&m2).x;
+        let x = crate::system::State::initial(&m2).x;
         assert_eq!(x[f2.q_offset + 2], 0.03);
     }
 

@@ -2,9 +2,8 @@
 //! model. The CSV header of `simulate`, the FMU's value references and its
 //! `modelDescription.xml` all come from it.
 
-use crate::dynamics::SystemQuantities;
 use crate::model::{Channel, JointKind, Model};
-use crate::simulation::Simulation;
+use crate::system::Inputs;
 
 /// FMI causality of a variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -439,75 +438,8 @@ impl VariableTable {
     }
 }
 
-fn flex(m: &Model, j: usize) -> &crate::flex::body::FlexBody {
-    m.bodies[j]
-        .flex
-        .as_ref()
-        .expect("modal variable of a rigid body")
-}
-
-/// Reads an output or input value. `sim.evaluate()` must have been called
-/// at the current state (it fills the workspace), and `sq` is its result.
-pub fn read(sim: &Simulation, sq: &SystemQuantities, var: Var) -> f64 {
-    let m = &sim.model;
-    let l = sim.layout();
-    let x = &sim.state.x;
-    let ws = &sim.ws;
-    match var {
-        Var::Time => sim.state.t,
-        Var::BodyPosition(j, i) => ws.bodies[j].r_BN_N[i],
-        Var::BodyVelocity(j, i) => ws.bodies[j].v_BN_N[i],
-        Var::BodyQuat(j, i) => ws.bodies[j].q_N_B[i],
-        Var::BodyOmega(j, i) => {
-            let b = &ws.bodies[j];
-            (b.C_N_B.transpose() * b.omega_BN_N)[i]
-        }
-        Var::JointQ(j, k) => x[m.bodies[j].q_offset + k],
-        Var::JointU(j, k) => x[l.nq + m.bodies[j].u_offset + k],
-        Var::Gamma(i) => x[l.gamma().start + i],
-        Var::GammaDot(i) => x[l.gamma_dot().start + i],
-        Var::Omega(i) => x[l.omega().start + i],
-        Var::GimbalTorque(i) => ws.devices[i].u_g,
-        Var::WheelTorque(i) => ws.devices[i].u_s,
-        Var::SysH(i) => sq.h_N[i],
-        Var::SysP(i) => sq.p_N[i],
-        Var::SysT => sq.kinetic,
-        Var::SysV => sq.potential,
-        Var::SysE => sq.energy(),
-        Var::SysWMotor => x[l.w_motor()],
-        Var::SysQuatNormDrift => sim.quat_norm_drift,
-        Var::ModalEta(j, mo) => x[flex(m, j).q_offset + mo],
-        Var::ModalEtaDot(j, mo) => x[l.nq + flex(m, j).u_offset + mo],
-        Var::NodeDisp(j, k, i) => {
-            let f = flex(m, j);
-            let node = &f.nodes[k];
-            let eta = &x[f.q_offset..f.q_offset + f.n_modes];
-            // Elastic displacement Φη (− ½ηᵀGη x̂ with foreshortening), eq. (10.9).
-            let rho = f.point_position(&node.r_NB_B, &node.phi, node.fs.as_ref(), eta);
-            (rho - node.r_NB_B)[i]
-        }
-        Var::NodeRot(j, k, i) => {
-            let f = flex(m, j);
-            let node = &f.nodes[k];
-            (0..f.n_modes)
-                .map(|mo| node.psi[mo][i] * x[f.q_offset + mo])
-                .sum()
-        }
-        Var::GimbalTorqueCmd(i) => sim.inputs.u_g_cmd[i],
-        Var::WheelTorqueCmd(i) => sim.inputs.u_s_cmd[i],
-        Var::GimbalRateCmd(i) => sim.inputs.gamma_dot_cmd[i],
-        Var::WheelSpeedCmd(i) => sim.inputs.omega_cmd[i],
-        Var::WheelAccelCmd(i) => sim.inputs.omega_dot_cmd[i],
-        Var::JointTau(k) => sim.inputs.tau[k],
-        Var::ForceExt(j, i) => sim.inputs.f_ext[j][i],
-        Var::TorqueExt(j, i) => sim.inputs.t_ext[j][i],
-    }
-}
-
-/// Reads an input (no evaluation needed); `None` for a variable that is
-/// not an input.
-pub fn read_input(sim: &Simulation, var: Var) -> Option<f64> {
-    let inp = &sim.inputs;
+/// Reads an input; `None` for a variable that is not an input.
+pub fn read_input(inp: &Inputs, var: Var) -> Option<f64> {
     Some(match var {
         Var::GimbalTorqueCmd(i) => inp.u_g_cmd[i],
         Var::WheelTorqueCmd(i) => inp.u_s_cmd[i],
@@ -522,9 +454,8 @@ pub fn read_input(sim: &Simulation, var: Var) -> Option<f64> {
 }
 
 /// Writes an input. Returns `false` for a variable that is not an input.
-/// Call `sim.inputs_changed()` after a batch of writes.
-pub fn write_input(sim: &mut Simulation, var: Var, value: f64) -> bool {
-    let inp = &mut sim.inputs;
+/// (`Simulation::set_input` writes through this and marks the change.)
+pub fn write_input(inp: &mut Inputs, var: Var, value: f64) -> bool {
     match var {
         Var::GimbalTorqueCmd(i) => inp.u_g_cmd[i] = value,
         Var::WheelTorqueCmd(i) => inp.u_s_cmd[i] = value,

@@ -6,13 +6,12 @@
 mod common;
 use common::*;
 use gyroflex::simulation::Simulation;
-use gyroflex::variables::{read, VariableTable};
+use gyroflex::variables::VariableTable;
 
 fn output(sim: &mut Simulation, name: &str) -> f64 {
     let table = VariableTable::new(&sim.model);
-    let sq = sim.evaluate().unwrap();
     let v = table.variables[table.find(name).unwrap_or_else(|| panic!("no {name}"))].var;
-    read(sim, &sq, v)
+    sim.evaluate().unwrap().read(v)
 }
 
 const RIGID_BODY: &str = r#"
@@ -83,14 +82,14 @@ fn flexible_body_without_modes_behaves_exactly_like_the_rigid_body() {
         a.advance_to(t).unwrap();
         b.advance_to(t).unwrap();
         let d = a
-            .state
+            .state()
             .x
             .iter()
-            .zip(&b.state.x)
+            .zip(&b.state().x)
             .map(|(x, y)| (x - y).abs())
             .fold(0.0, f64::max);
         assert!(d < 1e-12, "t = {t}: states differ by {d}");
-        let (qa, qb) = (a.evaluate().unwrap(), b.evaluate().unwrap());
+        let (qa, qb) = (a.quantities().unwrap(), b.quantities().unwrap());
         assert!((qa.h_N - qb.h_N).norm() < 1e-12 * qa.h_N.norm());
         assert!((qa.energy() - qb.energy()).abs() < 1e-12 * qa.energy());
     }
@@ -185,13 +184,13 @@ fn energy_decays_by_the_modal_damping_dissipation() {
     let s = with_dopri(s, 1e-12, 1e-12);
     let model = build(&s);
     let mut sim = Simulation::new(model);
-    let e0 = sim.evaluate().unwrap().energy();
+    let e0 = sim.quantities().unwrap().energy();
     let power = |sim: &Simulation| -> f64 {
         let l = sim.layout();
         let mut p = 0.0;
         for b in &sim.model.bodies {
             if let Some(f) = &b.flex {
-                let ed = &sim.state.x[l.nq + f.u_offset..l.nq + f.u_offset + f.n_modes];
+                let ed = &sim.state().x[l.nq + f.u_offset..l.nq + f.u_offset + f.n_modes];
                 for m in 0..f.n_modes {
                     for n in 0..f.n_modes {
                         p += ed[m] * f.damping[(m, n)] * ed[n];
@@ -210,7 +209,7 @@ fn energy_decays_by_the_modal_damping_dissipation() {
         dissipated += 0.5 * h * (p + p_prev);
         p_prev = p;
     }
-    let e = sim.evaluate().unwrap().energy();
+    let e = sim.quantities().unwrap().energy();
     let lost = e0 - e;
     // The decay is real: the arrays start with ≈ ½ Σ ω² η0² ≈ 0.04 J of
     // vibration energy, most of which ζ = 0.02 removes in 5 s.
@@ -255,11 +254,11 @@ kind = "reaction_wheel"
         let f = model.bodies[0].flex.as_ref().unwrap().clone();
         let tip = f.node_index("tip").unwrap();
         let mut sim = Simulation::new(model);
-        sim.inputs.u_s_cmd[0] = 0.01;
+        sim.inputs_mut().u_s_cmd[0] = 0.01;
         sim.inputs_changed().unwrap();
         sim.advance_to(0.3).unwrap();
         let eta: Vec<f64> = (0..f.n_modes)
-            .map(|m| sim.state.x[f.q_offset + m])
+            .map(|m| sim.state().x[f.q_offset + m])
             .collect();
         let excited: Vec<bool> = (0..f.n_modes)
             .map(|m| {

@@ -50,13 +50,13 @@ fn tree8_recursive_and_global_trajectories_agree_over_2_s() {
     assert_eq!(sims[0].formulation_in_use(), "recursive");
     assert_eq!(sims[1].formulation_in_use(), "global");
     let mut worst: f64 = 0.0;
-    let t0 = sims[0].state.t;
+    let t0 = sims[0].state().t;
     for k in 1..=20 {
         let t = t0 + 0.1 * k as f64;
         for s in sims.iter_mut() {
             s.advance_to(t).unwrap();
         }
-        let (a, b) = (&sims[0].state.x, &sims[1].state.x);
+        let (a, b) = (&sims[0].state().x, &sims[1].state().x);
         for (x, y) in a.iter().zip(b) {
             worst = worst.max((x - y).abs() / y.abs().max(1.0));
         }
@@ -70,7 +70,7 @@ fn tree8_recursive_and_global_trajectories_agree_over_2_s() {
     sims[0].reset();
     assert_eq!(sims[0].formulation_in_use(), "recursive");
     sims[0].restore(&snap);
-    assert_eq!(sims[0].state, snap.state);
+    assert_eq!(sims[0].state(), &snap.state);
 }
 
 /// (b) `recursive` runs a model with flexible bodies (docs/recursive.md §5),
@@ -143,7 +143,7 @@ fn auto_chooses_by_size_and_support() {
     let mut g = Simulation::new(chain(20, Some(Formulation::Global)));
     r.advance_to(0.05).unwrap();
     g.advance_to(0.05).unwrap();
-    for (x, y) in r.state.x.iter().zip(&g.state.x) {
+    for (x, y) in r.state().x.iter().zip(&g.state().x) {
         assert!((x - y).abs() <= 1e-9 * y.abs().max(1.0), "{x} vs {y}");
     }
 }

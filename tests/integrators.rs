@@ -9,7 +9,7 @@ use gyroflex::simulation::Simulation;
 fn final_state(s: &gyroflex::model::ModelFile, t: f64) -> Vec<f64> {
     let mut sim = Simulation::new(build(s));
     sim.advance_to(t).unwrap();
-    sim.state.x.clone()
+    sim.state().x.clone()
 }
 
 fn err(a: &[f64], b: &[f64]) -> f64 {
@@ -68,7 +68,7 @@ fn integration_stops_exactly_at_requested_times() {
         let mut sim = Simulation::new(build(&s));
         for t in [0.1, 0.1234567, 0.5, 1.0 / 3.0 + 0.5, 2.0] {
             sim.advance_to(t).unwrap();
-            assert_eq!(sim.state.t, t);
+            assert_eq!(sim.state().t, t);
         }
     }
 }
@@ -81,14 +81,14 @@ fn quaternions_stay_normalised_and_drift_is_reported() {
     sim.advance_to(5.0).unwrap();
     for b in &sim.model.bodies {
         if let Some(o) = b.joint.quat_offset() {
-            let q = &sim.state.x[b.q_offset + o..b.q_offset + o + 4];
+            let q = &sim.state().x[b.q_offset + o..b.q_offset + o + 4];
             let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
             assert!((n - 1.0).abs() < 4.0 * f64::EPSILON);
         }
     }
     assert!(
-        sim.quat_norm_drift > 0.0 && sim.quat_norm_drift < 1e-8,
+        sim.quat_norm_drift() > 0.0 && sim.quat_norm_drift() < 1e-8,
         "{}",
-        sim.quat_norm_drift
+        sim.quat_norm_drift()
     );
 }

@@ -8,12 +8,13 @@ use common::*;
 use gyroflex::analysis::linearize::{
     inverse_right_jacobian, linearize, linearize_with_inputs, quat_exp, StateSpace, TangentChart,
 };
-use gyroflex::dynamics::{derivative, global_matrices, Inputs, State, StateLayout, Workspace};
+use gyroflex::dynamics::{global_matrices, Workspace};
 use gyroflex::math::rotation::{quat_conj, quat_mul, quat_to_rotation_vector};
 use gyroflex::model::schema::DriveMode;
 use gyroflex::model::Model;
 use gyroflex::simulation::Simulation;
-use gyroflex::variables::{read, write_input, VariableTable};
+use gyroflex::system::{Inputs, State, StateLayout};
+use gyroflex::variables::{write_input, VariableTable};
 use nalgebra::{DMatrix, Vector3};
 
 /// Plain central differences of `f̃` (the chart's tangent rate of the
@@ -32,15 +33,15 @@ fn central_differences(model: &Model, ss: &StateSpace, h: f64) -> [DMatrix<f64>;
         let mut x = ss.x0.clone();
         chart.retract(delta, &mut x);
         for k in 0..ni {
-            write_input(&mut sim, inputs[k], ss.w0[k] + dw[k]);
+            write_input(sim.inputs_mut_no_impulse(), inputs[k], ss.w0[k] + dw[k]);
         }
         let mut xd = vec![0.0; l.len()];
-        derivative(&sim.model, &mut sim.ws, &sim.inputs, &x, &mut xd).unwrap();
+        sim.derivative(&x, &mut xd).unwrap();
         let mut f = vec![0.0; n];
         chart.tangent_rate(&x, &xd, &mut f);
-        sim.state.x.copy_from_slice(&x);
-        let sq = sim.evaluate().unwrap();
-        let y = outputs.iter().map(|&v| read(&sim, &sq, v)).collect();
+        sim.state_mut().x.copy_from_slice(&x);
+        let out = sim.evaluate().unwrap();
+        let y = outputs.iter().map(|&v| out.read(v)).collect();
         (f, y)
     };
     let mut base = vec![0.0; n];

@@ -6,15 +6,14 @@
 
 mod common;
 use common::*;
-use gyroflex::dynamics::{
-    accelerations, global_matrices, kinematics, system_quantities, Inputs, StateLayout, Workspace,
-};
+use gyroflex::dynamics::{accelerations, global_matrices, kinematics, Workspace};
 use gyroflex::model::Model;
+use gyroflex::system::{quantities_at, Inputs, StateLayout};
 use nalgebra::DMatrix;
 
 fn kinetic_energy(model: &Model, ws: &mut Workspace, x: &[f64]) -> f64 {
     kinematics::update(model, ws, x);
-    system_quantities(model, ws, x).kinetic
+    quantities_at(ws, model, x).kinetic
 }
 
 /// Speeds `z = [u | γ̇ | Ω]` written into a state vector.

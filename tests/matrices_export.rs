@@ -4,8 +4,8 @@
 //! vector; one-line errors for bad state files.
 
 use gyroflex::analysis::{export, labelled_matrices, state_from_json, LabelledMatrix};
-use gyroflex::dynamics::State;
 use gyroflex::model::Model;
+use gyroflex::system::State;
 use gyroflex::variables::VariableTable;
 use nalgebra::DMatrix;
 use std::io::Read;

@@ -7,8 +7,8 @@
 
 use gyroflex::analysis::modes::{gyroelastic_modes, modal_analysis};
 use gyroflex::cli::modes::{parse_sweep, run_sweep};
-use gyroflex::dynamics::{State, StateLayout};
 use gyroflex::model::{load::Format, Model};
+use gyroflex::system::{State, StateLayout};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 use std::f64::consts::PI;
 

@@ -4,8 +4,9 @@
 
 mod common;
 use common::*;
-use gyroflex::dynamics::derivative;
-use gyroflex::simulation::Simulation;
+use gyroflex::simulation::{Engine, Simulation};
+use gyroflex::system::derivative;
+use gyroflex::variables::VariableTable;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
@@ -55,33 +56,46 @@ fn stepping_path_does_not_allocate() {
                 d.drive = drive;
             }
             for solver in [with_rk4(s.clone(), 1e-3), with_dopri(s.clone(), 1e-9, 1e-9)] {
-                let mut sim = Simulation::new(build(&solver));
-                // Warm-up outside the count (first step, as the FMU does at
-                // initialisation).
-                sim.advance_to(0.01).unwrap();
-                let mut dx = vec![0.0; sim.state.x.len()];
-                let x = sim.state.x.clone();
-                let n = allocations(|| {
-                    derivative(&sim.model, &mut sim.ws, &sim.inputs, &x, &mut dx).unwrap();
-                });
-                assert_eq!(n, 0, "{}: derivative allocated", path.display());
-                let snap = sim.snapshot();
-                let n = allocations(|| {
-                    for k in 2..20 {
-                        sim.inputs.gamma_dot_cmd[0] = 0.01 * k as f64;
-                        sim.inputs.u_g_cmd[0] = 0.001 * k as f64;
-                        sim.inputs_changed().unwrap();
-                        sim.advance_to(0.01 * k as f64).unwrap();
-                        sim.evaluate().unwrap();
-                    }
-                    sim.restore(&snap);
-                });
-                assert_eq!(
-                    n,
-                    0,
-                    "{} ({drive:?}): stepping allocated {n} times",
-                    path.display()
-                );
+                let m = build(&solver);
+                let mut engines = vec![Engine::global(&m)];
+                engines.extend(Engine::recursive(&m).ok());
+                for engine in engines {
+                    let outputs: Vec<_> = VariableTable::new(&m)
+                        .outputs()
+                        .map(|(_, v)| v.var)
+                        .collect();
+                    let mut sim = Simulation::with_engine(m.clone(), engine);
+                    let mut sum = 0.0;
+                    // Warm-up outside the count (first step, as the FMU does at
+                    // initialisation).
+                    sim.advance_to(0.01).unwrap();
+                    let mut dx = vec![0.0; sim.state().x.len()];
+                    let x = sim.state().x.clone();
+                    let n = allocations(|| {
+                        sim.derivative(&x, &mut dx).unwrap();
+                    });
+                    assert_eq!(n, 0, "{}: derivative allocated", path.display());
+                    let snap = sim.snapshot();
+                    let n = allocations(|| {
+                        for k in 2..20 {
+                            sim.inputs_mut().gamma_dot_cmd[0] = 0.01 * k as f64;
+                            sim.inputs_mut().u_g_cmd[0] = 0.001 * k as f64;
+                            sim.inputs_changed().unwrap();
+                            sim.advance_to(0.01 * k as f64).unwrap();
+                            let out = sim.evaluate().unwrap();
+                            sum += outputs.iter().map(|&v| out.read(v)).sum::<f64>();
+                        }
+                        sim.restore(&snap);
+                    });
+                    assert_eq!(
+                        n,
+                        0,
+                        "{} ({drive:?}, {}): stepping allocated {n} times",
+                        path.display(),
+                        sim.formulation_in_use()
+                    );
+                    assert!(sum.is_finite());
+                }
             }
         }
     }
@@ -93,9 +107,9 @@ fn stepping_path_does_not_allocate() {
 /// mode, at a state with non-zero modal coordinates and rates.
 #[test]
 fn recursive_derivative_does_not_allocate() {
-    use gyroflex::dynamics::{Inputs, State, StateLayout};
     use gyroflex::model::schema::DriveMode;
     use gyroflex::recursive;
+    use gyroflex::system::{Inputs, State, StateLayout};
     for name in ["tree8_all_hinges", "tree8_flexible", "space_robot"] {
         for drive in [DriveMode::Torque, DriveMode::Servo, DriveMode::Prescribed] {
             let mut s = spec_named(name);
@@ -110,9 +124,9 @@ fn recursive_derivative_does_not_allocate() {
             for (k, v) in x[l.nq - 1..l.nq + l.nu].iter_mut().enumerate() {
                 *v += 0.01 * (k as f64 + 1.0);
             }
-            let mut dx = vec![0.0; x.len()];
+            let mut dx: Vec<f64> = vec![0.0; x.len()];
             let n = allocations(|| {
-                recursive::derivative(&m, &mut ws, &inputs, &x, &mut dx).unwrap();
+                derivative(&mut ws, &m, &inputs, &x, &mut dx).unwrap();
             });
             assert_eq!(n, 0, "{name} ({drive:?}): recursive derivative allocated");
             // The counter sees this thread's allocations (the test can fail).

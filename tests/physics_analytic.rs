@@ -5,13 +5,12 @@
 mod common;
 use common::*;
 use gyroflex::simulation::Simulation;
-use gyroflex::variables::{read, VariableTable};
+use gyroflex::variables::VariableTable;
 
 fn output(sim: &mut Simulation, name: &str) -> f64 {
     let table = VariableTable::new(&sim.model);
-    let sq = sim.evaluate().unwrap();
     let v = table.variables[table.find(name).unwrap()].var;
-    read(sim, &sq, v)
+    sim.evaluate().unwrap().read(v)
 }
 
 /// An axisymmetric body (transverse inertia I_t, axial I_a, both including

@@ -9,8 +9,8 @@ use gyroflex::simulation::Simulation;
 /// changes of |H| components (relative to |H(0)|), of p (relative to
 /// the largest momentum scale), and of E − W_motor (relative to E(0)).
 fn drift(sim: &mut Simulation, t_end: f64, dt: f64) -> (f64, f64, f64) {
-    let q0 = sim.evaluate().unwrap();
-    let w0 = sim.state.x[sim.layout().w_motor()];
+    let q0 = sim.quantities().unwrap();
+    let w0 = sim.state().x[sim.layout().w_motor()];
     let h_scale = q0.h_N.norm();
     let p_scale = q0.p_N.norm().max(1e-3 * h_scale);
     let e_scale = q0.kinetic.abs() + q0.potential.abs();
@@ -18,8 +18,8 @@ fn drift(sim: &mut Simulation, t_end: f64, dt: f64) -> (f64, f64, f64) {
     let n = (t_end / dt).round() as usize;
     for k in 1..=n {
         sim.advance_to(k as f64 * dt).unwrap();
-        let q = sim.evaluate().unwrap();
-        let w = sim.state.x[sim.layout().w_motor()];
+        let q = sim.quantities().unwrap();
+        let w = sim.state().x[sim.layout().w_motor()];
         dh = dh.max((q.h_N - q0.h_N).norm() / h_scale);
         dp = dp.max((q.p_N - q0.p_N).norm() / p_scale);
         de = de.max(((q.energy() - (w - w0)) - q0.energy()).abs() / e_scale);
@@ -70,7 +70,7 @@ fn energy_change_equals_motor_work_in_every_example() {
 fn energy_change_equals_motor_work_with_torques() {
     let s = with_dopri(torque_free(spec_named("bus_4vscmg_panels")), 1e-12, 1e-12);
     let mut sim = Simulation::new(build(&s));
-    let q0 = sim.evaluate().unwrap();
+    let q0 = sim.quantities().unwrap();
     let nd = sim.model.devices.len();
     let mut max_de = 0.0f64;
     let mut max_dh = 0.0f64;
@@ -78,13 +78,13 @@ fn energy_change_equals_motor_work_with_torques() {
     for k in 0..6 {
         for i in 0..nd {
             let sgn = if (i + k) % 2 == 0 { 1.0 } else { -1.0 };
-            sim.inputs.u_g_cmd[i] = 0.02 * sgn;
-            sim.inputs.u_s_cmd[i] = 0.05 * (1.0 + i as f64);
+            sim.inputs_mut().u_g_cmd[i] = 0.02 * sgn;
+            sim.inputs_mut().u_s_cmd[i] = 0.05 * (1.0 + i as f64);
         }
         sim.inputs_changed().unwrap();
         sim.advance_to((k + 1) as f64).unwrap();
-        let q = sim.evaluate().unwrap();
-        let w = sim.state.x[sim.layout().w_motor()];
+        let q = sim.quantities().unwrap();
+        let w = sim.state().x[sim.layout().w_motor()];
         total_work = w;
         max_de = max_de.max((q.energy() - q0.energy() - w).abs() / q0.energy());
         max_dh = max_dh.max((q.h_N - q0.h_N).norm() / q0.h_N.norm());
@@ -109,17 +109,17 @@ fn servo_and_prescribed_modes_conserve_momentum() {
             d.drive = drive;
         }
         let mut sim = Simulation::new(build(&s));
-        let q0 = sim.evaluate().unwrap();
+        let q0 = sim.quantities().unwrap();
         for k in 0..4 {
             for i in 0..4 {
-                sim.inputs.gamma_dot_cmd[i] = 0.1 * ((i + k) as f64).sin();
-                sim.inputs.omega_cmd[i] = 600.0 + 10.0 * k as f64;
-                sim.inputs.omega_dot_cmd[i] = if k % 2 == 0 { 2.0 } else { -2.0 };
+                sim.inputs_mut().gamma_dot_cmd[i] = 0.1 * ((i + k) as f64).sin();
+                sim.inputs_mut().omega_cmd[i] = 600.0 + 10.0 * k as f64;
+                sim.inputs_mut().omega_dot_cmd[i] = if k % 2 == 0 { 2.0 } else { -2.0 };
             }
             sim.inputs_changed().unwrap();
             sim.advance_to(0.5 * (k + 1) as f64).unwrap();
-            let q = sim.evaluate().unwrap();
-            let w = sim.state.x[sim.layout().w_motor()];
+            let q = sim.quantities().unwrap();
+            let w = sim.state().x[sim.layout().w_motor()];
             let dh = (q.h_N - q0.h_N).norm() / q0.h_N.norm();
             let de = (q.energy() - q0.energy() - w).abs() / q0.energy();
             assert!(dh < 1e-10, "{drive:?}: momentum drift {dh:e}");
@@ -130,8 +130,8 @@ fn servo_and_prescribed_modes_conserve_momentum() {
             let l = sim.layout();
             for i in 0..4 {
                 assert_eq!(
-                    sim.state.x[l.gamma_dot().start + i],
-                    sim.inputs.gamma_dot_cmd[i]
+                    sim.state().x[l.gamma_dot().start + i],
+                    sim.inputs().gamma_dot_cmd[i]
                 );
             }
         }

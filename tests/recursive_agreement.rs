@@ -6,13 +6,17 @@
 mod common;
 
 use common::{build, random_state, spec_named, Rng};
-use gyroflex::dynamics::{self, global_matrices, Inputs, StateLayout};
+use gyroflex::dynamics::{self, global_matrices};
 use gyroflex::integrate::rk4::Rk4;
 use gyroflex::integrate::OdeSystem;
 use gyroflex::math::rotation::quat_normalize;
 use gyroflex::model::schema::{DriveMode, ModelFile};
 use gyroflex::model::{Channel, Model};
 use gyroflex::recursive;
+use gyroflex::simulation::Engine;
+use gyroflex::system::{
+    derivative, system_quantities, DynamicsError, Formulation, Inputs, Motion, StateLayout,
+};
 use nalgebra::{SymmetricEigen, Vector3};
 
 const DRIVES: [DriveMode; 3] = [DriveMode::Torque, DriveMode::Servo, DriveMode::Prescribed];
@@ -382,18 +386,13 @@ fn removing_a_flexible_term_is_detected() {
 struct Sys<'a> {
     m: &'a Model,
     inputs: Inputs,
-    global: Option<dynamics::Workspace>,
-    rec: Option<recursive::Workspace>,
+    engine: Engine,
 }
 
 impl OdeSystem for Sys<'_> {
-    type Error = dynamics::DynamicsError;
+    type Error = DynamicsError;
     fn derivative(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Self::Error> {
-        match (&mut self.global, &mut self.rec) {
-            (Some(ws), _) => dynamics::derivative(self.m, ws, &self.inputs, x, dx),
-            (None, Some(ws)) => recursive::derivative(self.m, ws, &self.inputs, x, dx),
-            _ => unreachable!(),
-        }
+        derivative(&mut self.engine, self.m, &self.inputs, x, dx)
     }
     fn project(&mut self, x: &mut [f64]) -> bool {
         for b in &self.m.bodies {
@@ -460,13 +459,16 @@ fn trajectories_agree(m: &Model, drive: DriveMode) {
             inputs.u_s_cmd[i] = 1e-2 * rng.uniform();
             inputs.omega_dot_cmd[i] = 0.5 * rng.uniform();
         }
-        let x0 = gyroflex::dynamics::State::initial(&m).x;
+        let x0 = gyroflex::system::State::initial(&m).x;
         let run = |global: bool, h: f64| -> Vec<f64> {
             let mut sys = Sys {
                 m: &m,
                 inputs: inputs.clone(),
-                global: global.then(|| dynamics::Workspace::new(&m)),
-                rec: (!global).then(|| recursive::Workspace::new(&m)),
+                engine: if global {
+                    Engine::global(&m)
+                } else {
+                    Engine::recursive(&m).unwrap()
+                },
             };
             let mut x = x0.clone();
             let mut rk = Rk4::new(x.len());
@@ -500,5 +502,123 @@ fn trajectories_agree(m: &Model, drive: DriveMode) {
             d_rec <= d_int.max(TRAJ_ROUNDOFF),
             "{drive:?}: {d_rec:e} vs {d_int:e}"
         );
+    }
+}
+
+/// Largest relative difference of two sets of vectors, against the largest
+/// norm in the first.
+fn rel_diff<'a>(
+    a: impl Iterator<Item = &'a Vector3<f64>>,
+    b: impl Iterator<Item = &'a Vector3<f64>>,
+) -> f64 {
+    let (mut scale, mut diff) = (0.0f64, 0.0f64);
+    for (p, q) in a.zip(b) {
+        scale = scale.max(p.norm());
+        diff = diff.max((p - q).norm());
+    }
+    if scale > 0.0 {
+        diff / scale
+    } else {
+        diff
+    }
+}
+
+/// Issue #10 item 2: the outputs come from the formulation that integrates,
+/// so the recursion's own motion (body poses and velocities, device frames),
+/// the momenta and energies computed from it, and its impulse of a
+/// prescribed gimbal-rate jump (eq. (7.4)) must equal the global engine's.
+/// Motion and quantities are kinematics and sums (no solve): round-off of a
+/// few ε per body along the tree, far below `ACC_BOUND`; the impulse solves
+/// the same mass matrix as the accelerations, so it carries the same
+/// `O(κ ε)` error and gets the same bound. 20 random states per model and
+/// drive mode.
+#[test]
+fn motion_quantities_and_impulses_agree() {
+    let mut models = vec![];
+    for drive in DRIVES {
+        models.push(tree8(drive));
+        models.push(tree8_flexible(drive));
+        models.push(build(&with_drive(spec_named("space_robot"), drive)));
+        models.push(build(&with_drive(
+            spec_named("bus_4vscmg_flex_arrays"),
+            drive,
+        )));
+    }
+    for m in &models {
+        let mut rng = Rng::new(11);
+        let mut g = Engine::global(m);
+        let mut r = Engine::recursive(m).unwrap();
+        let (mut mg, mut mr) = (Motion::new(m), Motion::new(m));
+        let mut worst = [0.0f64; 4];
+        for _ in 0..20 {
+            let x = state(m, &mut rng);
+            let inp = random_inputs(m, &mut rng);
+            g.accelerations(m, &x, &inp).unwrap();
+            r.accelerations(m, &x, &inp).unwrap();
+            g.motion(m, &x, &mut mg);
+            r.motion(m, &x, &mut mr);
+            let quat = |mo: &Motion| -> Vec<Vector3<f64>> {
+                mo.bodies
+                    .iter()
+                    .flat_map(|b| {
+                        [
+                            Vector3::new(b.q_N_B[0], 0.0, 0.0),
+                            Vector3::new(b.q_N_B[1], b.q_N_B[2], b.q_N_B[3]),
+                        ]
+                    })
+                    .collect()
+            };
+            let e_pose = rel_diff(quat(&mg).iter(), quat(&mr).iter()).max(rel_diff(
+                mg.bodies.iter().map(|b| &b.r_BN_N),
+                mr.bodies.iter().map(|b| &b.r_BN_N),
+            ));
+            let e_vel = rel_diff(
+                mg.bodies.iter().map(|b| &b.v_BN_N),
+                mr.bodies.iter().map(|b| &b.v_BN_N),
+            )
+            .max(rel_diff(
+                mg.bodies.iter().map(|b| &b.omega_BN_N),
+                mr.bodies.iter().map(|b| &b.omega_BN_N),
+            ));
+            let dev = |mo: &Motion| -> Vec<Vector3<f64>> {
+                mo.devices
+                    .iter()
+                    .flat_map(|d| [d.omega_nN_N, d.g_N, d.s_N, d.t_N])
+                    .collect()
+            };
+            let e_dev = rel_diff(dev(&mg).iter(), dev(&mr).iter());
+            let (qg, qr) = (system_quantities(m, &mg, &x), system_quantities(m, &mr, &x));
+            let e_q = rel_diff([qg.h_N, qg.p_N].iter(), [qr.h_N, qr.p_N].iter())
+                .max((qg.kinetic - qr.kinetic).abs() / qg.kinetic.abs().max(1.0))
+                .max((qg.potential - qr.potential).abs() / qg.potential.abs().max(1.0));
+            for (w, e) in worst.iter_mut().zip([e_pose, e_vel, e_dev, e_q]) {
+                *w = w.max(e);
+            }
+            // The impulse of a random jump of every prescribed gimbal rate.
+            let jump: Vec<f64> = (0..m.devices.len()).map(|_| rng.uniform()).collect();
+            g.impulse(m, &x, &inp, &jump).unwrap();
+            r.impulse(m, &x, &inp, &jump).unwrap();
+            let scale = inf_norm(g.zdot().iter().copied());
+            let diff = inf_norm(g.zdot().iter().zip(r.zdot()).map(|(a, b)| a - b));
+            if m.devices.iter().any(|d| d.gimbal == Channel::Prescribed) {
+                assert!(scale > 0.0, "{}: no impulse", m.name);
+            }
+            assert!(
+                diff <= ACC_BOUND * scale,
+                "{}: impulses differ by {:e}",
+                m.name,
+                diff / scale
+            );
+        }
+        println!(
+            "{}: rel. Δ pose {:.1e}, velocity {:.1e}, device frames {:.1e}, quantities {:.1e}",
+            m.name, worst[0], worst[1], worst[2], worst[3]
+        );
+        for (what, e) in ["pose", "velocity", "device frames", "quantities"]
+            .iter()
+            .zip(worst)
+        {
+            assert!(e < ACC_BOUND, "{}: {what} differ by {e:e}", m.name);
+        }
     }
 }

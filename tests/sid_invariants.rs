@@ -6,13 +6,14 @@
 
 mod common;
 use common::*;
-use gyroflex::dynamics::{derivative, global_matrices, Inputs, Workspace};
+use gyroflex::dynamics::{global_matrices, Workspace};
 use gyroflex::flex::invariants::ModalInvariants;
 use gyroflex::model::flex_build::build_flex;
 use gyroflex::model::schema::ModelFile;
 use gyroflex::model::sid::sid_spec;
 use gyroflex::model::{Model, ModelError};
 use gyroflex::simulation::Simulation;
+use gyroflex::system::{derivative, quantities_at, Inputs};
 use nalgebra::{DMatrix, Vector3};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -182,8 +183,8 @@ fn compare_at_random_states(a: &Model, b: &Model, seed: u64) -> (f64, f64, f64) 
         dq = dq.max((&ga.q_ext - &gb.q_ext).amax() / scale);
         let mut da = vec![0.0; x.len()];
         let mut db = vec![0.0; x.len()];
-        derivative(a, &mut wa, &inputs, &x, &mut da).unwrap();
-        derivative(b, &mut wb, &inputs, &x, &mut db).unwrap();
+        derivative(&mut wa, a, &inputs, &x, &mut da).unwrap();
+        derivative(&mut wb, b, &inputs, &x, &mut db).unwrap();
         dx = dx.max(rel_vec(&da, &db));
     }
     (dm, dq, dx)
@@ -267,7 +268,7 @@ fn sid_and_particle_trajectories_agree_over_10_s() {
     for k in 1..=10 {
         a.advance_to(k as f64).unwrap();
         b.advance_to(k as f64).unwrap();
-        worst = worst.max(rel_vec(&b.state.x, &a.state.x));
+        worst = worst.max(rel_vec(&b.state().x, &a.state().x));
     }
     eprintln!("trajectory difference {worst:.2e}");
     assert!(worst < 1e-12, "states differ by {worst:e}");
@@ -298,15 +299,15 @@ fn sid_model_conserves_momentum_and_energy() {
     }
     for (label, spec) in [("torque-free", torque_free(s.clone())), ("motors", motors)] {
         let mut sim = Simulation::new(build(&with_dopri(spec, 1e-12, 1e-12)));
-        let q0 = sim.evaluate().unwrap();
-        let w0 = sim.state.x[sim.layout().w_motor()];
+        let q0 = sim.quantities().unwrap();
+        let w0 = sim.state().x[sim.layout().w_motor()];
         let (mut dh, mut dp, mut de, mut work) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         let e_scale = q0.kinetic.abs() + q0.potential.abs();
         let p_scale = q0.p_N.norm().max(1e-3 * q0.h_N.norm());
         for k in 1..=10 {
             sim.advance_to(0.5 * k as f64).unwrap();
-            let q = sim.evaluate().unwrap();
-            let w = sim.state.x[sim.layout().w_motor()];
+            let q = sim.quantities().unwrap();
+            let w = sim.state().x[sim.layout().w_motor()];
             dh = dh.max((q.h_N - q0.h_N).norm() / q0.h_N.norm());
             dp = dp.max((q.p_N - q0.p_N).norm() / p_scale);
             de = de.max((q.energy() - (w - w0) - q0.energy()).abs() / e_scale);
@@ -335,10 +336,10 @@ fn sid_momentum_and_energy_equal_the_particle_sums() {
         for _ in 0..20 {
             let x = random_state(&a, &mut rng, 300.0);
             let mut d = vec![0.0; x.len()];
-            derivative(&a, &mut wa, &inputs, &x, &mut d).unwrap();
-            derivative(&b, &mut wb, &inputs, &x, &mut d).unwrap();
-            let qa = gyroflex::dynamics::system_quantities(&a, &wa, &x);
-            let qb = gyroflex::dynamics::system_quantities(&b, &wb, &x);
+            derivative(&mut wa, &a, &inputs, &x, &mut d).unwrap();
+            derivative(&mut wb, &b, &inputs, &x, &mut d).unwrap();
+            let qa = quantities_at(&wa, &a, &x);
+            let qb = quantities_at(&wb, &b, &x);
             let h = (qa.h_N - qb.h_N).norm() / qa.h_N.norm();
             let p = (qa.p_N - qb.p_N).norm() / qa.p_N.norm();
             let c = (qa.r_CN_N - qb.r_CN_N).norm() / qa.r_CN_N.norm();

@@ -177,7 +177,7 @@ fn rigid_hub_with_four_vscmgs_reproduces_the_classical_equations() {
     let sub = 40;
     for k in 0..2000 {
         let t = dt * k as f64;
-        let x = &sim.state.x;
+        let x = &sim.state().x;
         for i in 0..n {
             let gd_ref = 0.3 * (0.5 * t + i as f64).sin();
             let om_ref = 600.0 + 20.0 * (0.2 * t + 2.0 * i as f64).sin();
@@ -188,17 +188,17 @@ fn rigid_hub_with_four_vscmgs_reproduces_the_classical_equations() {
             ug_c[i] = jg * 20.0 * (gd_ref - xc[7 + n + i]);
             us_c[i] = iws * 5.0 * (om_ref - xc[7 + 2 * n + i]);
         }
-        sim.inputs.u_g_cmd.copy_from_slice(&ug);
-        sim.inputs.u_s_cmd.copy_from_slice(&us);
+        sim.inputs_mut().u_g_cmd.copy_from_slice(&ug);
+        sim.inputs_mut().u_s_cmd.copy_from_slice(&us);
         sim.inputs_changed().unwrap();
         sim.advance_to(t + dt).unwrap();
         for _ in 0..sub {
             classical.rk4(&mut xc, &ug_c, &us_c, dt / sub as f64);
         }
-        sim.evaluate().unwrap();
-        let bk = &sim.ws.bodies[0];
+        let out = sim.evaluate().unwrap();
+        let bk = &out.motion().bodies[0];
         let w_b = bk.C_N_B.transpose() * bk.omega_BN_N;
-        let x = &sim.state.x;
+        let x = &out.state().x;
         let qe = &bk.q_N_B;
         let dq = (0..4).map(|i| (qe[i] - xc[i]).abs()).fold(0.0, f64::max);
         let dw = (0..3)

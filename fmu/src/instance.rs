@@ -11,8 +11,7 @@ use gyroflex::model::{Model, ModelFile};
 use gyroflex::package::description::{guid_of_json, LOG_CATEGORIES};
 use gyroflex::parameters::{FmuCausality, FmuKind, FmuTable, ParamKey};
 use gyroflex::simulation::Simulation;
-use gyroflex::simulation::{SimError, Snapshot};
-use gyroflex::variables::{read, write_input};
+use gyroflex::simulation::Snapshot;
 use std::ffi::{CStr, CString};
 
 /// A failed call: the status to return and the message to log.
@@ -89,13 +88,12 @@ pub struct Saved {
     pub machine: State,
     pub params: Vec<f64>,
     pub snapshot: Snapshot,
-    pub inputs_dirty: bool,
     pub last_successful_time: f64,
     pub start_time: f64,
     pub stop_time: Option<f64>,
 }
 
-const SAVED_MAGIC: &[u8; 8] = b"GYFXFMU1";
+const SAVED_MAGIC: &[u8; 8] = b"GYFXFMU2";
 
 impl Saved {
     /// Bytes: magic, GUID length and text, machine state, flags, times,
@@ -107,7 +105,6 @@ impl Saved {
         o.extend_from_slice(&(self.guid.len() as u64).to_le_bytes());
         o.extend_from_slice(self.guid.as_bytes());
         o.push(self.machine as u8);
-        o.push(self.inputs_dirty as u8);
         o.push(self.stop_time.is_some() as u8);
         for x in [
             self.last_successful_time,
@@ -133,7 +130,6 @@ impl Saved {
         let n = r.u64()? as usize;
         let guid = String::from_utf8(r.take(n)?.to_vec()).map_err(|_| "bad GUID text")?;
         let machine = State::from_u8(r.take(1)?[0]).ok_or("bad machine state")?;
-        let inputs_dirty = r.take(1)?[0] != 0;
         let has_stop = r.take(1)?[0] != 0;
         let last_successful_time = r.f64()?;
         let start_time = r.f64()?;
@@ -156,7 +152,6 @@ impl Saved {
             machine,
             params,
             snapshot,
-            inputs_dirty,
             last_successful_time,
             start_time,
             stop_time: has_stop.then_some(stop),
@@ -208,11 +203,6 @@ pub struct Instance {
     params_dirty: bool,
     pub table: FmuTable,
     pub sim: Simulation,
-    /// Value references of the outputs and their cached values.
-    output_vrs: Vec<usize>,
-    outputs: Vec<f64>,
-    outputs_stale: bool,
-    inputs_dirty: bool,
     start_time: f64,
     stop_time: Option<f64>,
     last_successful_time: f64,
@@ -262,7 +252,6 @@ impl Instance {
         logging_on: bool,
     ) -> Instance {
         let table = FmuTable::new(&model);
-        let output_vrs: Vec<usize> = table.outputs().map(|(i, _)| i).collect();
         let strings = table
             .variables
             .iter()
@@ -283,10 +272,6 @@ impl Instance {
             guid,
             spec: model.spec.clone(),
             params_dirty: false,
-            outputs: vec![0.0; output_vrs.len()],
-            output_vrs,
-            outputs_stale: true,
-            inputs_dirty: false,
             start_time,
             stop_time: None,
             last_successful_time: start_time,
@@ -413,9 +398,8 @@ impl Instance {
         }
         self.start_time = start;
         self.stop_time = stop;
-        self.sim.state.t = start;
+        self.sim.state_mut().t = start;
         self.last_successful_time = start;
-        self.outputs_stale = true;
         Ok(())
     }
 
@@ -436,23 +420,23 @@ impl Instance {
                 e.in_file("<parameters>")
             ))
         })?;
-        let inputs = self.sim.inputs.clone();
+        let inputs = self.sim.inputs().clone();
         self.sim = Simulation::try_new(model).map_err(Fault::error)?;
-        self.sim.inputs = inputs;
-        self.sim.state.t = self.start_time;
+        // New initial state: prescribed rates take their commands again
+        // (the inputs are pending).
+        *self.sim.inputs_mut() = inputs;
+        self.sim.state_mut().t = self.start_time;
         self.params_dirty = false;
-        self.outputs_stale = true;
-        // New initial state: prescribed rates take their commands again.
-        self.inputs_dirty = true;
         Ok(())
     }
 
     pub fn exit_initialization_mode(&mut self) -> Res {
         self.check(Func::ExitInitializationMode)?;
         self.apply_parameters()?;
-        self.refresh()
+        self.sim
+            .evaluate()
             .map_err(|e| Fault::error(format!("fmi2ExitInitializationMode: {e}")))?;
-        self.last_successful_time = self.sim.state.t;
+        self.last_successful_time = self.sim.state().t;
         self.state = State::StepComplete;
         Ok(())
     }
@@ -470,32 +454,10 @@ impl Instance {
         self.sim = Simulation::new(self.base_model.clone());
         self.spec = self.base_model.spec.clone();
         self.params_dirty = false;
-        self.inputs_dirty = false;
-        self.outputs_stale = true;
         self.start_time = self.base_model.simulation.t_start;
         self.stop_time = None;
         self.last_successful_time = self.start_time;
         self.state = State::Instantiated;
-        Ok(())
-    }
-
-    /// Applies pending input changes and evaluates the outputs into the
-    /// cache (allocation-free).
-    fn refresh(&mut self) -> Result<(), SimError> {
-        if self.inputs_dirty {
-            self.sim.inputs_changed()?;
-            self.inputs_dirty = false;
-            self.outputs_stale = true;
-        }
-        if self.outputs_stale {
-            let sq = self.sim.evaluate()?;
-            for (k, &vr) in self.output_vrs.iter().enumerate() {
-                if let FmuKind::Var(v) = self.table.variables[vr].kind {
-                    self.outputs[k] = read(&self.sim, &sq, v);
-                }
-            }
-            self.outputs_stale = false;
-        }
         Ok(())
     }
 
@@ -523,7 +485,7 @@ impl Instance {
             if self.state == State::InitializationMode {
                 self.apply_parameters()?;
             }
-            self.refresh().map_err(|e| {
+            self.sim.evaluate().map_err(|e| {
                 Fault::error(format!("fmi2GetReal: cannot evaluate the outputs: {e}"))
             })?;
         }
@@ -531,14 +493,19 @@ impl Instance {
             let i = self.variable(vr)?;
             let v = &self.table.variables[i];
             values[k] = match v.kind {
-                FmuKind::Var(gyroflex::variables::Var::Time) => self.sim.state.t,
+                FmuKind::Var(gyroflex::variables::Var::Time) => self.sim.state().t,
                 FmuKind::Var(var) if v.causality == FmuCausality::Input => {
-                    gyroflex::variables::read_input(&self.sim, var).expect("an input")
+                    self.sim.input(var).unwrap_or(f64::NAN)
                 }
-                FmuKind::Var(_) => {
-                    let pos = self.output_vrs.binary_search(&i).expect("an output");
-                    self.outputs[pos]
-                }
+                FmuKind::Var(var) => match self.sim.evaluate() {
+                    // Evaluated above: this only reads the outputs.
+                    Ok(out) => out.read(var),
+                    Err(e) => {
+                        return Err(Fault::error(format!(
+                            "fmi2GetReal: cannot evaluate the outputs: {e}"
+                        )))
+                    }
+                },
                 FmuKind::Param(p) => p.get(&self.spec),
                 FmuKind::Str(_) => {
                     return Err(Fault::error(format!(
@@ -599,14 +566,11 @@ impl Instance {
         for (k, &vr) in vrs.iter().enumerate() {
             match self.table.variables[vr as usize].kind {
                 FmuKind::Var(var) => {
-                    write_input(&mut self.sim, var, values[k]);
-                    self.inputs_dirty = true;
-                    self.outputs_stale = true;
+                    self.sim.set_input(var, values[k]);
                 }
                 FmuKind::Param(p) => {
                     p.set(&mut self.spec, values[k]);
                     self.params_dirty = true;
-                    self.outputs_stale = true;
                 }
                 FmuKind::Str(_) => unreachable!("checked above"),
             }
@@ -665,7 +629,7 @@ impl Instance {
                 "fmi2DoStep: expected communicationStepSize > 0, found {h}"
             )));
         }
-        let t = self.sim.state.t;
+        let t = self.sim.state().t;
         if !cp.is_finite() || !times_match(cp, t, h) {
             return Err(Fault::error(format!(
                 "fmi2DoStep: expected currentCommunicationPoint = {t} (the FMU's time), found {cp}"
@@ -679,30 +643,29 @@ impl Instance {
                 )));
             }
         }
-        if let Err(e) = self.refresh() {
+        if let Err(e) = self.sim.inputs_changed() {
             self.state = State::StepFailed;
-            self.last_successful_time = self.sim.state.t;
+            self.last_successful_time = self.sim.state().t;
             return Err(Fault::discard(format!(
                 "fmi2DoStep: applying the inputs failed: {e}"
             )));
         }
         if let Err(e) = self.sim.advance_to(target) {
             self.state = State::StepFailed;
-            self.last_successful_time = self.sim.state.t;
+            self.last_successful_time = self.sim.state().t;
             return Err(Fault::discard(format!(
                 "fmi2DoStep from {cp} to {target} failed ({e}); the state is back at t = {}",
-                self.sim.state.t
+                self.sim.state().t
             )));
         }
-        self.outputs_stale = true;
-        if let Err(e) = self.refresh() {
+        if let Err(e) = self.sim.evaluate() {
             self.state = State::StepFailed;
-            self.last_successful_time = self.sim.state.t;
+            self.last_successful_time = self.sim.state().t;
             return Err(Fault::discard(format!(
                 "fmi2DoStep: the outputs at {target} cannot be evaluated: {e}"
             )));
         }
-        self.last_successful_time = self.sim.state.t;
+        self.last_successful_time = self.sim.state().t;
         Ok(())
     }
 
@@ -725,7 +688,6 @@ impl Instance {
             machine: self.state,
             params: self.param_values(),
             snapshot: self.sim.snapshot(),
-            inputs_dirty: self.inputs_dirty,
             last_successful_time: self.last_successful_time,
             start_time: self.start_time,
             stop_time: self.stop_time,
@@ -759,11 +721,9 @@ impl Instance {
                 .map_err(|f| Fault::error(format!("fmi2SetFMUstate: {}", f.message)))?;
         }
         self.sim.restore(&s.snapshot);
-        self.inputs_dirty = s.inputs_dirty;
         self.last_successful_time = s.last_successful_time;
         self.start_time = s.start_time;
         self.stop_time = s.stop_time;
-        self.outputs_stale = true;
         self.state = s.machine;
         Ok(())
     }

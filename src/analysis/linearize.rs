@@ -36,10 +36,10 @@
 //! is exact.
 
 use super::LabelledMatrix;
-use crate::dynamics::{derivative, State, StateLayout};
 use crate::math::rotation::{quat_conj, quat_mul, quat_to_rotation_vector, Quat};
 use crate::model::{Channel, JointKind, Model};
 use crate::simulation::Simulation;
+use crate::system::{State, StateLayout};
 use crate::variables::{self, Var, VariableTable};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
@@ -285,10 +285,13 @@ struct Evaluator {
 }
 
 impl Evaluator {
+    /// The state `x(δ)` and the inputs `w0 + Δw`, taken as the state's own
+    /// (no impulse: `x̃` is the impulse-free state of eq. (12.3)).
     fn set(&mut self, delta: &[f64], dw: &[f64]) {
         self.chart.retract(delta, &mut self.x);
+        let inputs = self.sim.inputs_mut_no_impulse();
         for (k, &v) in self.inputs.iter().enumerate() {
-            variables::write_input(&mut self.sim, v, self.w0[k] + dw[k]);
+            variables::write_input(inputs, v, self.w0[k] + dw[k]);
         }
     }
 
@@ -296,23 +299,13 @@ impl Evaluator {
     fn eval(&mut self, delta: &[f64], dw: &[f64]) -> Result<(Vec<f64>, Vec<f64>), String> {
         self.set(delta, dw);
         let sim = &mut self.sim;
-        derivative(
-            &sim.model,
-            &mut sim.ws,
-            &sim.inputs,
-            &self.x,
-            &mut self.xdot,
-        )
-        .map_err(|e| e.to_string())?;
+        sim.derivative(&self.x, &mut self.xdot)
+            .map_err(|e| e.to_string())?;
         let mut fd = vec![0.0; self.chart.n];
         self.chart.tangent_rate(&self.x, &self.xdot, &mut fd);
-        sim.state.x.copy_from_slice(&self.x);
-        let sq = sim.evaluate().map_err(|e| e.to_string())?;
-        let y = self
-            .outputs
-            .iter()
-            .map(|&v| variables::read(sim, &sq, v))
-            .collect();
+        sim.state_mut().x.copy_from_slice(&self.x);
+        let out = sim.evaluate().map_err(|e| e.to_string())?;
+        let y = self.outputs.iter().map(|&v| out.read(v)).collect();
         Ok((fd, y))
     }
 }
@@ -346,7 +339,7 @@ fn step_for(v: f64) -> f64 {
 ///
 /// ```
 /// let model = gyroflex::examples::builtin().unwrap();
-/// let x = gyroflex::dynamics::State::initial(&model);
+/// let x = gyroflex::system::State::initial(&model);
 /// let ss = gyroflex::analysis::linearize::linearize(&model, &x).unwrap();
 /// assert_eq!(ss.a.nrows(), ss.state_labels.len());
 /// assert_eq!(ss.b.ncols(), ss.input_labels.len());
@@ -361,7 +354,7 @@ pub fn linearize(model: &Model, state: &State) -> Result<StateSpace, String> {
 ///
 /// ```
 /// let model = gyroflex::examples::builtin().unwrap();
-/// let x = gyroflex::dynamics::State::initial(&model);
+/// let x = gyroflex::system::State::initial(&model);
 /// let trim = [("cmg1.u_g_cmd".to_string(), 0.01)];
 /// let ss = gyroflex::analysis::linearize::linearize_with_inputs(&model, &x, &trim).unwrap();
 /// let k = ss.input_labels.iter().position(|n| n == "cmg1.u_g_cmd").unwrap();
@@ -373,21 +366,22 @@ pub fn linearize_with_inputs(
     inputs: &[(String, f64)],
 ) -> Result<StateSpace, String> {
     let mut sim = Simulation::try_new(model.clone())?;
-    sim.state.t = state.t;
-    sim.state.x.copy_from_slice(&state.x);
+    sim.state_mut().t = state.t;
+    sim.state_mut().x.copy_from_slice(&state.x);
     let l = StateLayout::of(model);
     for i in 0..l.nd {
-        sim.inputs.gamma_dot_cmd[i] = state.x[l.gamma_dot().start + i];
-        sim.inputs.omega_cmd[i] = state.x[l.omega().start + i];
+        let inputs = sim.inputs_mut_no_impulse();
+        inputs.gamma_dot_cmd[i] = state.x[l.gamma_dot().start + i];
+        inputs.omega_cmd[i] = state.x[l.omega().start + i];
     }
     let table = VariableTable::new(model);
     for (name, value) in inputs {
         let var = table
             .find(name)
             .map(|i| table.variables[i].var)
-            .filter(|&v| variables::read_input(&sim, v).is_some())
+            .filter(|&v| sim.input(v).is_some())
             .ok_or_else(|| format!("\"{name}\" is not an input of the model"))?;
-        variables::write_input(&mut sim, var, *value);
+        variables::write_input(sim.inputs_mut_no_impulse(), var, *value);
     }
     let inputs: Vec<Var> = table.inputs().map(|(_, v)| v.var).collect();
     let input_labels: Vec<String> = table.inputs().map(|(_, v)| v.name.clone()).collect();
@@ -395,7 +389,7 @@ pub fn linearize_with_inputs(
     let output_labels: Vec<String> = table.outputs().map(|(_, v)| v.name.clone()).collect();
     let w0: Vec<f64> = inputs
         .iter()
-        .map(|&v| variables::read_input(&sim, v).unwrap_or(0.0))
+        .map(|&v| sim.input(v).unwrap_or(0.0))
         .collect();
     let chart = TangentChart::new(model, &state.x);
     let (n, ni, no) = (chart.n, inputs.len(), outputs.len());
@@ -521,10 +515,12 @@ fn impulse_map(ev: &mut Evaluator, model: &Model, state: &State) -> Result<DMatr
             let mut dw = vec![0.0; ni];
             dw[k] = s;
             ev.set(&vec![0.0; n], &dw);
-            ev.sim.state.x.copy_from_slice(&state.x);
+            ev.sim.state_mut().x.copy_from_slice(&state.x);
+            // The inputs change now, against the state: their impulse.
+            ev.sim.inputs_mut();
             ev.sim.inputs_changed().map_err(|e| e.to_string())?;
             let mut dl = vec![0.0; n];
-            ev.chart.local(&ev.sim.state.x, &mut dl);
+            ev.chart.local(&ev.sim.state().x, &mut dl);
             Ok(dl)
         };
         let p = jump(h)?;

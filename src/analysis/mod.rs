@@ -6,8 +6,9 @@ pub mod export;
 pub mod linearize;
 pub mod modes;
 
-use crate::dynamics::{global_matrices, Inputs, State, StateLayout, Workspace};
+use crate::dynamics::{global_matrices, Workspace};
 use crate::model::Model;
+use crate::system::{Inputs, State, StateLayout};
 use nalgebra::DMatrix;
 
 /// Names of the speeds `u` in their order: `<body>.joint.u[k]` and
@@ -97,7 +98,7 @@ pub fn state_index(model: &Model, name: &str) -> Option<usize> {
 /// two forms:
 ///
 /// - `{"t": 0.0, "x": [ … ]}`: the whole state vector in the layout of
-///   `dynamics::state` (length checked);
+///   `system::state` (length checked);
 /// - `{"bus.joint.q[4]": 1.0, "cmg1.Omega": 300.0, …}`: state variables by
 ///   name (as in the variable table; `time` sets `t`), each overriding the
 ///   model's initial state.

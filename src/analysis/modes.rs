@@ -25,8 +25,9 @@
 //! (faer's real non-symmetric eigendecomposition) are those of the
 //! quadratic problem apart from one zero per cyclic coordinate.
 
-use crate::dynamics::{global_matrices, Inputs, Workspace};
+use crate::dynamics::{global_matrices, Workspace};
 use crate::model::Model;
+use crate::system::Inputs;
 use nalgebra::{Complex, DMatrix, DVector};
 
 /// One oscillatory mode (eigenvalue with positive imaginary part; its
@@ -69,7 +70,7 @@ pub struct ModalAnalysis {
 ///
 /// ```
 /// use gyroflex::analysis::modes::gyroelastic_modes;
-/// use gyroflex::dynamics::State;
+/// use gyroflex::system::State;
 /// let model = gyroflex::model::Model::from_str(r#"
 /// name = "hub"
 /// [[body]]

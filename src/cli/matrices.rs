@@ -3,8 +3,8 @@
 //! or `.mat` (docs/analysis.md §1).
 
 use crate::analysis::{export, labelled_matrices, state_from_json};
-use crate::dynamics::State;
 use crate::model::Model;
+use crate::system::State;
 use std::path::Path;
 
 /// The state to analyse: `state` (a JSON file, see

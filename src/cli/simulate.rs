@@ -3,7 +3,7 @@
 use crate::csv::{write_row, InputTable};
 use crate::model::Model;
 use crate::simulation::Simulation;
-use crate::variables::{read, write_input, VariableTable};
+use crate::variables::VariableTable;
 
 /// Options of one run.
 #[derive(Debug, Clone, Default)]
@@ -74,17 +74,12 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<String, String> {
     let rows: &[(f64, Vec<f64>)] = opts.inputs.as_ref().map_or(&[], |i| &i.rows);
     let mut next_row = 0;
     let apply_due = |sim: &mut Simulation, next_row: &mut usize| -> Result<(), String> {
-        let t = sim.state.t;
-        let mut changed = false;
+        let t = sim.state().t;
         while *next_row < rows.len() && rows[*next_row].0 <= t + 1e-12 * t.abs().max(1.0) {
             for (c, &var) in cols.iter().enumerate() {
-                write_input(sim, var, rows[*next_row].1[c]);
+                sim.set_input(var, rows[*next_row].1[c]);
             }
             *next_row += 1;
-            changed = true;
-        }
-        if changed {
-            sim.inputs_changed().map_err(|e| e.to_string())?;
         }
         Ok(())
     };
@@ -103,10 +98,10 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<String, String> {
             }
         }
         apply_due(&mut sim, &mut next_row)?;
-        let sq = sim.evaluate().map_err(|e| e.to_string())?;
-        vals[0] = sim.state.t;
+        let out = sim.evaluate().map_err(|e| e.to_string())?;
+        vals[0] = out.state().t;
         for (k, &var) in outputs.iter().enumerate() {
-            vals[k + 1] = read(&sim, &sq, var);
+            vals[k + 1] = out.read(var);
         }
         write_row(&mut text, &vals);
     }

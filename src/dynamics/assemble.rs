@@ -3,10 +3,10 @@
 //! force `−Σ (V_cᵀ m a_c + Wᵀ(I α + ω × I ω))`, for every VSCMG the
 //! Newton–Euler terms of its gimbal and rotor.
 
-use super::state::Inputs;
 use super::workspace::Workspace;
 use crate::hinge::hinge_deflection;
 use crate::model::Model;
+use crate::system::Inputs;
 
 /// Fills the upper triangle of `ws.mz` from the kinematics of `ws`,
 /// eq. (6.2), except the flexible bodies' particle and rotary terms

@@ -6,74 +6,18 @@
 use super::assemble::{generalized_forces, mass_matrix, mirror_mass_matrix};
 use super::flexible::add_flexible_terms;
 use super::kinematics;
-use super::state::{state_derivative, Inputs};
 use super::workspace::Workspace;
 use crate::math::cholesky;
 use crate::model::{Channel, Model};
-use std::fmt;
+use crate::system::drive::applied_torques;
+use crate::system::{DynamicsError, Inputs};
 
-/// Why the accelerations could not be computed.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum DynamicsError {
-    /// The mass matrix lost positive definiteness (singular configuration or
-    /// non-physical parameters) at the given pivot.
-    MassMatrixNotPositiveDefinite { pivot: usize },
-    /// A state or input was NaN or infinite.
-    NonFinite,
-}
-
-impl fmt::Display for DynamicsError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            DynamicsError::MassMatrixNotPositiveDefinite { pivot } => write!(
-                f,
-                "the mass matrix is not positive definite (pivot {pivot}): singular configuration or non-physical parameters"
-            ),
-            DynamicsError::NonFinite => write!(f, "a state or input is not finite"),
-        }
-    }
-}
-
-impl std::error::Error for DynamicsError {}
-
-/// Servo rate loop, eq. (5.8): `u = clamp(J ω_bw (rate_cmd − rate), ±limit)`.
-fn servo(inertia: f64, bandwidth: f64, limit: f64, cmd: f64, rate: f64) -> f64 {
-    (inertia * bandwidth * (cmd - rate)).clamp(-limit, limit)
-}
-
-/// Motor torques of the driven channels (torque and servo modes).
+/// Motor torques of the driven channels (torque and servo modes), eq. (5.8).
 pub fn motor_torques(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inputs) {
-    let l = ws.layout;
-    for (i, d) in model.devices.iter().enumerate() {
-        let dk = &mut ws.devices[i];
-        let gdot = x[l.gamma_dot().start + i];
-        let om = x[l.omega().start + i];
-        match d.gimbal {
-            Channel::Torque => dk.u_g = inputs.u_g_cmd[i],
-            Channel::Servo => {
-                dk.u_g = servo(
-                    d.j_g,
-                    d.servo.gimbal_bandwidth,
-                    d.servo.gimbal_torque_limit,
-                    inputs.gamma_dot_cmd[i],
-                    gdot,
-                )
-            }
-            Channel::Prescribed | Channel::Locked => {}
-        }
-        match d.wheel {
-            Channel::Torque => dk.u_s = inputs.u_s_cmd[i],
-            Channel::Servo => {
-                dk.u_s = servo(
-                    d.i_ws,
-                    d.servo.wheel_bandwidth,
-                    d.servo.wheel_torque_limit,
-                    inputs.omega_cmd[i],
-                    om,
-                )
-            }
-            Channel::Prescribed | Channel::Locked => {}
-        }
+    for (i, dk) in ws.devices.iter_mut().enumerate() {
+        let t = applied_torques(model, x, inputs, i);
+        dk.u_g = t.u_g;
+        dk.u_s = t.u_s;
     }
 }
 
@@ -189,25 +133,4 @@ pub fn accelerations(
     mirror_mass_matrix(ws);
     kinematic_accelerations(model, ws, inputs);
     solve_assembled(model, ws)
-}
-
-/// State derivative `ẋ = f(x, inputs)`, eq. (7.3). Allocation-free.
-pub fn derivative(
-    model: &Model,
-    ws: &mut Workspace,
-    inputs: &Inputs,
-    x: &[f64],
-    dx: &mut [f64],
-) -> Result<(), DynamicsError> {
-    accelerations(model, ws, x, inputs)?;
-    let devices = &ws.devices;
-    state_derivative(
-        model,
-        ws.layout,
-        x,
-        &ws.zdot,
-        |i| (devices[i].u_g, devices[i].u_s),
-        dx,
-    );
-    Ok(())
 }

@@ -6,12 +6,13 @@
 //! `B_3 = −M_uΩ`, `G = −Σ_i W_iᵀ [h_s,i×] W_i` with `h_s = I_Ws Ω ŝ`,
 //! `B_1[:, i] = −W_iᵀ I_Ws Ω_i t̂_i`, and `Q_nl` the remaining velocity terms.
 
-use super::forward::{accelerations, DynamicsError};
-use super::state::{Inputs, StateLayout};
+use super::forward::accelerations;
 use super::workspace::Workspace;
 use crate::hinge::hinge_deflection;
 use crate::math::skew;
 use crate::model::Model;
+use crate::system::DynamicsError;
+use crate::system::{Inputs, StateLayout};
 use nalgebra::{DMatrix, DVector};
 
 /// The matrices and force vectors of the equations of motion at one state.

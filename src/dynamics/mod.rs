@@ -1,16 +1,14 @@
-//! The global-matrix formulation: kinematics, assembly, solve, observables.
+//! The global-matrix formulation: kinematics, assembly, solve, and the
+//! [`Formulation`](crate::system::Formulation) built on them.
 
 pub mod assemble;
 pub mod flexible;
+pub mod formulation;
 pub mod forward;
 pub mod kinematics;
 pub mod matrices;
-pub mod observe;
-pub mod state;
 pub mod workspace;
 
-pub use forward::{accelerations, derivative, DynamicsError};
+pub use forward::accelerations;
 pub use matrices::{global_matrices, GlobalMatrices};
-pub use observe::{system_quantities, SystemQuantities};
-pub use state::{Inputs, State, StateLayout};
 pub use workspace::Workspace;

@@ -1,10 +1,10 @@
 //! Preallocated scratch space for one model: every algorithm writes here, so
 //! that nothing is allocated once a simulation is set up.
 
-use super::state::StateLayout;
 use crate::hinge::HingeMotion;
 use crate::math::rotation::Quat;
 use crate::model::Model;
+use crate::system::StateLayout;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// Pose, velocity and velocity-product ("bias") acceleration of one body,

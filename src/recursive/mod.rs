@@ -1,13 +1,14 @@
 //! The recursive O(n) formulation: forward dynamics by the articulated-body
 //! algorithm over the tree (Featherstone 2008, ch. 7), an independent second
-//! formulation beside the global-matrix one of [`crate::dynamics`].
+//! formulation beside the global-matrix one (the `dynamics` module).
 //!
-//! It shares with the global-matrix engine only the model, the hinge
-//! kinematics of [`crate::hinge`], the hinge spring deflection
-//! ([`crate::hinge::hinge_deflection`]), the state layout and the
-//! inputs; every kinematic and dynamic quantity is computed here, per body
-//! frame, from the equations of `docs/recursive.md` (numbered (R1)… and cited
-//! beside the lines that implement them).
+//! It shares with the global-matrix engine only the formulation-neutral
+//! core of [`crate::system`] (state layout, inputs, the drive laws, the
+//! [`Formulation`](crate::system::Formulation) trait), the model, and the
+//! hinge kinematics of [`crate::hinge`]; every kinematic and dynamic
+//! quantity is computed here, per body frame, from the equations of
+//! `docs/recursive.md` (numbered (R1)… and cited beside the lines that
+//! implement them).
 //!
 //! A flexible body (particles, nodes, modal stiffness and damping: the
 //! model's data, not the global engine's methods) adds its modal rates as
@@ -21,14 +22,20 @@
 //! (axis ŝ), leaves of the tree; a kinematic channel (prescribed, locked) is
 //! a driven joint whose torque is an output.
 //!
-//! Public API: [`Workspace::new`] (or [`Workspace::try_new`], which reports a
-//! model this formulation cannot handle), [`accelerations`] and
-//! [`derivative`] with the signatures of their `dynamics` counterparts.
+//! Public API: [`Workspace::try_new`] (which reports a model this
+//! formulation cannot handle) and the [`Formulation`](crate::system::Formulation)
+//! implementation of [`Workspace`]; [`accelerations`] directly.
 
 mod aba;
 mod flex;
+mod formulation;
+mod leaf;
+mod modal;
+mod observe;
 mod spatial;
 mod support;
+mod workspace;
 
-pub use aba::{accelerations, derivative, MotorTorques, Workspace};
+pub use aba::accelerations;
 pub use support::{check_supported, Unsupported};
+pub use workspace::Workspace;

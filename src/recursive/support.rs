@@ -8,16 +8,16 @@
 //! node) is destructured here **field by field, without `..`**, so a field
 //! added to one of them does not compile until this module says what it does
 //! with it (reads it, ignores it for a stated reason, or refuses a model that
-//! uses it). On top of that, the state layout used by `dynamics::derivative`
+//! uses it). On top of that, the state layout used by `system::derivative`
 //! must be exactly hinge coordinates body by body, then modal coordinates
 //! body by body, then the devices; a flexible body must carry its mass as
 //! particles with consistent dimensions, and its stored rotary invariants
 //! must be those of its particles.
 
 use super::flex::rotary_invariants;
-use crate::dynamics::StateLayout;
 use crate::flex::body::{FlexBody, FlexNode, Particle};
 use crate::model::{Body, Device, Joint, Model};
+use crate::system::StateLayout;
 use std::fmt;
 
 /// Why a model cannot be run by the recursive formulation.

@@ -6,7 +6,7 @@
 //! by `cargo run --release --example spin_up` (the plot in docs/).
 
 use crate::simulation::Simulation;
-use crate::variables::{read, VariableTable};
+use crate::variables::VariableTable;
 
 pub const OMEGA_S: f64 = 4.0;
 pub const T_UP: f64 = 15.0;
@@ -75,13 +75,11 @@ pub fn spin_up(stiffening: bool, t_end: f64) -> (Vec<(f64, f64)>, Option<f64>) {
     let n = (t_end / dt).round() as usize;
     for k in 0..n {
         let t = k as f64 * dt;
-        sim.inputs.tau[0] = 1.0e9 * theta_ddot(t + 0.5 * dt);
-        sim.inputs_changed().unwrap();
+        sim.inputs_mut().tau[0] = 1.0e9 * theta_ddot(t + 0.5 * dt);
         if sim.advance_to(t + dt).is_err() {
             return (hist, Some(t));
         }
-        let sq = sim.evaluate().unwrap();
-        let d = read(&sim, &sq, tip);
+        let d = sim.evaluate().unwrap().read(tip);
         hist.push((t + dt, d));
         if !d.is_finite() || d.abs() > 20.0 {
             return (hist, Some(t + dt));

@@ -1,9 +1,9 @@
 //! Shared fixtures of the physics tests.
 #![allow(dead_code)]
 
-use gyroflex::dynamics::{State, StateLayout};
 use gyroflex::model::schema::{DeviceKind, DriveMode, Method, ModelFile};
 use gyroflex::model::{load, Model};
+use gyroflex::system::{State, StateLayout};
 use std::path::PathBuf;
 
 pub fn models_dir() -> PathBuf {

@@ -94,7 +94,8 @@ impl State {
     }
 }
 
-/// Values of every input of contract §4/issue list, held between updates.
+/// Values of every input, held between updates (docs/derivation.md §2;
+/// the FMU's input variables, docs/fmu.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Inputs {
     /// Gimbal motor torque command (torque mode) [N m].

@@ -1,0 +1,84 @@
+//! The global-matrix engine as a [`Formulation`]: accelerations by the
+//! Cholesky solve of the assembled mass matrix (docs/derivation.md §7), the
+//! impulse of a prescribed gimbal-rate jump (eq. (7.4)), and the motion of
+//! bodies and devices from its forward kinematics (§4–5).
+
+use super::forward::{accelerations, solve_free};
+use super::workspace::Workspace;
+use crate::model::{Channel, Model};
+use crate::system::{
+    DeviceMotion, DynamicsError, Formulation, Inputs, Motion, MotorTorques, StateLayout,
+};
+
+impl Formulation for Workspace {
+    fn layout(&self) -> StateLayout {
+        self.layout
+    }
+
+    fn accelerations(
+        &mut self,
+        model: &Model,
+        x: &[f64],
+        inputs: &Inputs,
+    ) -> Result<(), DynamicsError> {
+        accelerations(model, self, x, inputs)
+    }
+
+    fn zdot(&self) -> &[f64] {
+        &self.zdot
+    }
+
+    fn motor_torques(&self, i: usize) -> MotorTorques {
+        let d = &self.devices[i];
+        MotorTorques {
+            u_g: d.u_g,
+            u_s: d.u_s,
+        }
+    }
+
+    /// Assembles `M` at `x` (with the forces of `inputs`, unused), then
+    /// solves `M_ff Δz_f = −M_fk Δz_k`, eq. (7.4).
+    fn impulse(
+        &mut self,
+        model: &Model,
+        x: &[f64],
+        inputs: &Inputs,
+        d_gamma_dot: &[f64],
+    ) -> Result<(), DynamicsError> {
+        accelerations(model, self, x, inputs)?;
+        let nu = self.layout.nu;
+        for &k in &self.kinematic {
+            self.zdot[k] = 0.0;
+        }
+        for (i, d) in model.devices.iter().enumerate() {
+            if d.gimbal == Channel::Prescribed {
+                self.zdot[nu + i] = d_gamma_dot[i];
+            }
+        }
+        solve_free(self, false)
+    }
+
+    fn motion(&self, model: &Model, _x: &[f64], out: &mut Motion) {
+        for (o, b) in out.bodies.iter_mut().zip(&self.bodies) {
+            o.q_N_B = b.q_N_B;
+            o.C_N_B = b.C_N_B;
+            o.r_BN_N = b.r_BN_N;
+            o.v_BN_N = b.v_BN_N;
+            o.omega_BN_N = b.omega_BN_N;
+        }
+        for (i, d) in model.devices.iter().enumerate() {
+            let dk = &self.devices[i];
+            let omega_nN_N = match d.node {
+                Some(k) => self.nodes[self.body_node_slot[d.body][k]].omega_nN_N,
+                None => self.bodies[d.body].omega_BN_N,
+            };
+            out.devices[i] = DeviceMotion {
+                omega_nN_N,
+                g_N: dk.g_N,
+                s_N: dk.s_N,
+                t_N: dk.t_N,
+            };
+            out.torques[i] = self.motor_torques(i);
+        }
+    }
+}

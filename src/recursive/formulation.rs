@@ -1,0 +1,61 @@
+//! The recursion as a [`Formulation`]: the articulated-body accelerations,
+//! the impulse of a prescribed gimbal-rate jump by the same passes with no
+//! force and zero speeds (docs/recursive.md §3, docs/derivation.md (7.4)),
+//! and the motion from its own transforms.
+
+use super::aba::{accelerations, solve, Load};
+use super::observe::motion;
+use super::workspace::Workspace;
+use crate::model::Model;
+use crate::system::{DynamicsError, Formulation, Inputs, Motion, MotorTorques, StateLayout};
+
+impl Formulation for Workspace {
+    fn layout(&self) -> StateLayout {
+        self.layout
+    }
+
+    fn accelerations(
+        &mut self,
+        model: &Model,
+        x: &[f64],
+        inputs: &Inputs,
+    ) -> Result<(), DynamicsError> {
+        accelerations(model, self, x, inputs)
+    }
+
+    fn zdot(&self) -> &[f64] {
+        &self.zdot
+    }
+
+    fn motor_torques(&self, i: usize) -> MotorTorques {
+        self.devices[i]
+    }
+
+    /// The jump is the acceleration response to the prescribed gimbals'
+    /// accelerations `Δγ̇` alone: `M_ff Δz_f = −M_fk Δz_k` is the forward
+    /// dynamics with zero speeds (no velocity products) and no force.
+    fn impulse(
+        &mut self,
+        model: &Model,
+        x: &[f64],
+        _inputs: &Inputs,
+        d_gamma_dot: &[f64],
+    ) -> Result<(), DynamicsError> {
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(DynamicsError::NonFinite);
+        }
+        let l = self.layout;
+        let mut still = std::mem::take(&mut self.x_still);
+        still.copy_from_slice(x);
+        still[l.u()].fill(0.0);
+        still[l.gamma_dot()].fill(0.0);
+        still[l.omega()].fill(0.0);
+        let result = solve(model, self, &still, Load::Impulse(d_gamma_dot));
+        self.x_still = still;
+        result
+    }
+
+    fn motion(&self, model: &Model, x: &[f64], out: &mut Motion) {
+        motion(model, self, x, out)
+    }
+}

@@ -1,0 +1,130 @@
+//! A flexible body in the recursion (docs/recursive.md §5): its particle
+//! and rotary-inertia terms and modal blocks (eq. (R17)–(R19)), and the
+//! condensation of its modal accelerations (eq. (R20)).
+
+use super::flex::point_kinematics;
+use super::spatial::{join, skew};
+use super::workspace::{BodyScratch, FlexScratch};
+use crate::flex::body::FlexBody;
+use crate::math::cholesky::{factor, solve_in_place};
+use nalgebra::{Matrix3, Vector3, Vector6};
+
+/// Adds a flexible body's particle and rotary-inertia terms to its rigid
+/// `M`, `p` (`b.ia`, `b.pa`) and fills its modal blocks, eq. (R17)–(R19):
+/// with `J_k = [−ρ̃_k  1  ρ_k,η]` the map from `[a; η̈]` to the particle's
+/// acceleration and `b_k` its velocity-product part less gravity, the
+/// `(6+n_m)` inertia gains `Σ m_k J_kᵀ J_k` and the bias `Σ m_k J_kᵀ b_k`;
+/// with `with_forces` false (an impulse) the modal forces are zero.
+pub(super) fn flexible_body(
+    f: &FlexBody,
+    fs: &mut FlexScratch,
+    b: &mut BodyScratch,
+    g_B: &Vector3<f64>,
+    eta: &[f64],
+    eta_d: &[f64],
+    with_forces: bool,
+) {
+    let nm = fs.nm;
+    let w = b.omega;
+    for m in 0..nm {
+        fs.bm[m] = Vector6::zeros();
+        fs.pe[m] = 0.0;
+    }
+    fs.c.fill(0.0);
+    let mut msum = 0.0;
+    let mut s1 = Vector3::zeros();
+    let mut jm = Matrix3::zeros();
+    let mut pn = Vector3::zeros();
+    let mut pf = Vector3::zeros();
+    for p in &f.particles {
+        let (rho, vel, beta) = point_kinematics(
+            f,
+            &p.r_PB_B,
+            &p.phi,
+            p.fs.as_ref(),
+            eta,
+            eta_d,
+            &mut fs.shape,
+        );
+        let pm = p.mass;
+        // Velocity-product acceleration less gravity, eq. (R17).
+        let bk = w.cross(&w.cross(&rho)) + w.cross(&vel) * 2.0 + beta - g_B;
+        msum += pm;
+        s1 += rho * pm;
+        jm += (Matrix3::identity() * rho.norm_squared() - rho * rho.transpose()) * pm;
+        pn += rho.cross(&bk) * pm;
+        pf += bk * pm;
+        for m in 0..nm {
+            let sh = fs.shape[m];
+            fs.bm[m] += join(&rho.cross(&sh), &sh) * pm;
+            fs.pe[m] += sh.dot(&bk) * pm;
+            for n in 0..=m {
+                fs.c[(n, m)] += sh.dot(&fs.shape[n]) * pm;
+            }
+        }
+    }
+    // Rotary inertia fixed in B, eq. (R18): h = I_r ω + Σ (IΨ)_m η̇_m.
+    // The model's rotary invariants (`FlexBody::rot_*`), which
+    // `support::check_supported` has checked against the particles.
+    let mut h = f.rot_inertia * w;
+    for m in 0..nm {
+        h += f.rot_psi[m] * eta_d[m];
+        let mut top = fs.bm[m].fixed_rows_mut::<3>(0);
+        top += f.rot_psi[m];
+        for n in 0..=m {
+            fs.c[(n, m)] += f.rot_psi_psi[(n, m)];
+        }
+    }
+    pn += w.cross(&h);
+    let sx = skew(&s1);
+    let mut blk = b.ia.fixed_view_mut::<3, 3>(0, 0);
+    blk += jm + f.rot_inertia;
+    let mut blk = b.ia.fixed_view_mut::<3, 3>(0, 3);
+    blk += sx;
+    let mut blk = b.ia.fixed_view_mut::<3, 3>(3, 0);
+    blk += sx.transpose();
+    let mut blk = b.ia.fixed_view_mut::<3, 3>(3, 3);
+    blk += Matrix3::identity() * msum;
+    b.pa += join(&pn, &pf);
+    // Modal stiffness and damping, eq. (R19) (none under an impulse).
+    if !with_forces {
+        fs.qe.fill(0.0);
+        return;
+    }
+    for m in 0..nm {
+        let mut qm = 0.0;
+        for n in 0..nm {
+            qm -= f.stiffness[(m, n)] * eta[n] + f.damping[(m, n)] * eta_d[n];
+        }
+        fs.qe[m] = qm;
+    }
+}
+
+/// Eliminates a flexible body's modal accelerations from its articulated
+/// equations, eq. (R20): `Y = M_ηη⁻¹ M_rηᵀ`, `y0 = M_ηη⁻¹ (Q_η − p_η)`,
+/// `I^A ← I^A − M_rη Y`, `p^A ← p^A + M_rη y0`. `Err(m)`: the modal block
+/// is not positive definite at pivot `m`.
+pub(super) fn condense(fs: &mut FlexScratch, b: &mut BodyScratch) -> Result<(), usize> {
+    let nm = fs.nm;
+    factor(&mut fs.c, nm).map_err(|e| e.pivot)?;
+    for m in 0..nm {
+        fs.y0[m] = fs.qe[m] - fs.pe[m];
+    }
+    solve_in_place(&fs.c, nm, &mut fs.y0);
+    // Y column by column (one per spatial component), with `pe` as the
+    // right-hand side buffer (its values are consumed above).
+    for r in 0..6 {
+        for m in 0..nm {
+            fs.pe[m] = fs.bm[m][r];
+        }
+        solve_in_place(&fs.c, nm, &mut fs.pe);
+        for m in 0..nm {
+            fs.y[m][r] = fs.pe[m];
+        }
+    }
+    for m in 0..nm {
+        b.ia -= fs.bm[m] * fs.y[m].transpose();
+        b.pa += fs.bm[m] * fs.y0[m];
+    }
+    Ok(())
+}

@@ -1,0 +1,138 @@
+//! The formulation a simulation integrates with, chosen once from
+//! `solver.formulation` (docs/recursive.md §8).
+
+use crate::dynamics;
+use crate::model::schema::Formulation as Choice;
+use crate::model::Model;
+use crate::recursive;
+use crate::system::{DynamicsError, Formulation, Inputs, Motion, MotorTorques, StateLayout};
+
+/// Rigid models with at least this many bodies run the recursive
+/// formulation under `formulation = "auto"` (the measured crossover of the
+/// derivative cost, `docs/recursive.md` §7: rigid chain ≈ 14–17, tree ≈
+/// 15–19 bodies).
+pub const AUTO_RECURSIVE_MIN_BODIES: usize = 16;
+
+/// Models with a flexible body and at least this many bodies run the
+/// recursive formulation under `formulation = "auto"`: every such model
+/// (`docs/recursive.md` §7: with flexible bodies the recursion is faster at
+/// every measured size, 17 % for one body, 18–27 % on the flexible example
+/// models of 3–8 bodies).
+pub const AUTO_RECURSIVE_MIN_FLEX_BODIES: usize = 1;
+
+/// One formulation's workspace: the only one a simulation carries.
+#[derive(Debug, Clone)]
+pub enum Engine {
+    Global(Box<dynamics::Workspace>),
+    Recursive(Box<recursive::Workspace>),
+}
+
+/// The number of bodies from which `auto` picks the recursive formulation:
+/// [`AUTO_RECURSIVE_MIN_FLEX_BODIES`] for a model with a flexible body,
+/// [`AUTO_RECURSIVE_MIN_BODIES`] for a rigid one.
+fn auto_threshold(model: &Model) -> usize {
+    if model.bodies.iter().any(|b| b.flex.is_some()) {
+        AUTO_RECURSIVE_MIN_FLEX_BODIES
+    } else {
+        AUTO_RECURSIVE_MIN_BODIES
+    }
+}
+
+impl Engine {
+    /// The global-matrix formulation (every model).
+    pub fn global(model: &Model) -> Engine {
+        Engine::Global(Box::new(dynamics::Workspace::new(model)))
+    }
+
+    /// The recursive formulation, or why it cannot run `model`.
+    pub fn recursive(model: &Model) -> Result<Engine, recursive::Unsupported> {
+        recursive::Workspace::try_new(model).map(|w| Engine::Recursive(Box::new(w)))
+    }
+
+    /// The formulation `solver.formulation` asks for: `auto` picks the
+    /// recursive one for rigid models from [`AUTO_RECURSIVE_MIN_BODIES`]
+    /// bodies and for models with a flexible body from
+    /// [`AUTO_RECURSIVE_MIN_FLEX_BODIES`] bodies (when it supports the
+    /// model), the global one otherwise; `recursive` fails with the reason
+    /// on a model the recursion does not support.
+    pub fn for_model(model: &Model) -> Result<Engine, recursive::Unsupported> {
+        match model.solver.formulation {
+            Choice::Global => Ok(Engine::global(model)),
+            Choice::Recursive => Engine::recursive(model),
+            Choice::Auto if model.bodies.len() >= auto_threshold(model) => {
+                Ok(Engine::recursive(model).unwrap_or_else(|_| Engine::global(model)))
+            }
+            Choice::Auto => Ok(Engine::global(model)),
+        }
+    }
+
+    /// `"global"` or `"recursive"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Engine::Global(_) => "global",
+            Engine::Recursive(_) => "recursive",
+        }
+    }
+
+    fn as_dyn(&self) -> &dyn Formulation {
+        match self {
+            Engine::Global(w) => w.as_ref(),
+            Engine::Recursive(w) => w.as_ref(),
+        }
+    }
+
+    fn as_dyn_mut(&mut self) -> &mut dyn Formulation {
+        match self {
+            Engine::Global(w) => w.as_mut(),
+            Engine::Recursive(w) => w.as_mut(),
+        }
+    }
+}
+
+/// The formulation a simulation of `model` uses (`"global"` or
+/// `"recursive"`), or why `solver.formulation = "recursive"` is refused.
+pub fn formulation_for(model: &Model) -> Result<&'static str, recursive::Unsupported> {
+    let use_recursion = match model.solver.formulation {
+        Choice::Global => false,
+        Choice::Recursive => {
+            recursive::check_supported(model)?;
+            true
+        }
+        Choice::Auto => {
+            model.bodies.len() >= auto_threshold(model) && recursive::check_supported(model).is_ok()
+        }
+    };
+    Ok(if use_recursion { "recursive" } else { "global" })
+}
+
+impl Formulation for Engine {
+    fn layout(&self) -> StateLayout {
+        self.as_dyn().layout()
+    }
+    fn accelerations(
+        &mut self,
+        model: &Model,
+        x: &[f64],
+        inputs: &Inputs,
+    ) -> Result<(), DynamicsError> {
+        self.as_dyn_mut().accelerations(model, x, inputs)
+    }
+    fn zdot(&self) -> &[f64] {
+        self.as_dyn().zdot()
+    }
+    fn motor_torques(&self, i: usize) -> MotorTorques {
+        self.as_dyn().motor_torques(i)
+    }
+    fn impulse(
+        &mut self,
+        model: &Model,
+        x: &[f64],
+        inputs: &Inputs,
+        d_gamma_dot: &[f64],
+    ) -> Result<(), DynamicsError> {
+        self.as_dyn_mut().impulse(model, x, inputs, d_gamma_dot)
+    }
+    fn motion(&self, model: &Model, x: &[f64], out: &mut Motion) {
+        self.as_dyn().motion(model, x, out)
+    }
+}

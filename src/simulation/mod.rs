@@ -1,0 +1,427 @@
+//! A running simulation: the immutable model, the state, the inputs held
+//! between updates, the one formulation it integrates with, and the
+//! integrator. The FMU and the command line both drive this.
+//!
+//! Outputs are read through [`Outputs`], which only [`Simulation::evaluate`]
+//! hands out: it applies pending input changes, evaluates the formulation
+//! at the current state if anything changed since the last evaluation, and
+//! borrows the simulation so that nothing can change while it is read.
+
+mod engine;
+mod outputs;
+mod snapshot;
+
+pub use engine::{
+    formulation_for, Engine, AUTO_RECURSIVE_MIN_BODIES, AUTO_RECURSIVE_MIN_FLEX_BODIES,
+};
+pub use outputs::Outputs;
+pub use snapshot::Snapshot;
+
+use crate::integrate::dopri5::{Dopri5, Tolerances};
+use crate::integrate::rk4::Rk4;
+use crate::integrate::{OdeSystem, StepError};
+use crate::math::rotation::quat_normalize;
+use crate::model::{Channel, Method, Model};
+use crate::system::{
+    derivative, system_quantities, DynamicsError, Formulation, Inputs, Motion, State, StateLayout,
+    SystemQuantities,
+};
+use crate::variables::{read_input, write_input, Var};
+use std::fmt;
+
+/// Why advancing the simulation failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimError {
+    Dynamics {
+        t: f64,
+        error: DynamicsError,
+    },
+    /// DOPRI5 could not meet the tolerance.
+    ToleranceNotMet {
+        t: f64,
+        h: f64,
+    },
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SimError::Dynamics { t, error } => write!(f, "at t = {t}: {error}"),
+            SimError::ToleranceNotMet { t, h } => write!(
+                f,
+                "at t = {t}: the step fell to {h} s without meeting the solver tolerance"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+/// The system the integrators see: dynamics plus quaternion projection.
+struct Dynamics<'a> {
+    model: &'a Model,
+    engine: &'a mut Engine,
+    inputs: &'a Inputs,
+    quat_offsets: &'a [usize],
+    norm_drift: &'a mut f64,
+}
+
+impl OdeSystem for Dynamics<'_> {
+    type Error = DynamicsError;
+    fn derivative(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), DynamicsError> {
+        derivative(self.engine, self.model, self.inputs, x, dx)
+    }
+    fn project(&mut self, x: &mut [f64]) -> bool {
+        // Renormalise each hinge quaternion; record the largest norm error.
+        for &o in self.quat_offsets {
+            let n = quat_normalize(&mut x[o..o + 4]);
+            let d = (n - 1.0).abs();
+            if d > *self.norm_drift {
+                *self.norm_drift = d;
+            }
+        }
+        !self.quat_offsets.is_empty()
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Integrator {
+    Rk4(Rk4),
+    Dopri5(Dopri5),
+}
+
+impl Integrator {
+    fn new(model: &Model, n: usize) -> Integrator {
+        match model.solver.method {
+            Method::Rk4 => Integrator::Rk4(Rk4::new(n)),
+            Method::Dopri5 => Integrator::Dopri5(Dopri5::new(n, model.solver.step)),
+        }
+    }
+
+    /// Drops DOPRI5's stored derivative (the inputs or the state changed).
+    fn invalidate(&mut self) {
+        if let Integrator::Dopri5(d) = self {
+            d.invalidate();
+        }
+    }
+}
+
+/// A simulation of one model.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    pub model: Model,
+    state: State,
+    inputs: Inputs,
+    /// The formulation the integrator and the outputs use.
+    engine: Engine,
+    integrator: Integrator,
+    quat_offsets: Vec<usize>,
+    /// Largest `| |q| − 1 |` of a hinge quaternion before renormalisation.
+    quat_norm_drift: f64,
+    /// The state at the start of the current `advance_to`, restored when it fails.
+    rollback: Vec<f64>,
+    /// Inputs changed since their impulse was applied.
+    inputs_pending: bool,
+    /// `motion` and `quantities` are those of the current state and inputs.
+    evaluated: bool,
+    motion: Motion,
+    quantities: SystemQuantities,
+    /// Jumps of the prescribed gimbal rates (scratch of `inputs_changed`).
+    gimbal_jump: Vec<f64>,
+}
+
+fn zero_quantities() -> SystemQuantities {
+    let z = nalgebra::Vector3::zeros();
+    SystemQuantities {
+        h_N: z,
+        p_N: z,
+        r_CN_N: z,
+        kinetic: 0.0,
+        potential: 0.0,
+    }
+}
+
+impl Simulation {
+    /// Sets up the model's initial state with zero inputs.
+    ///
+    /// # Panics
+    /// Where [`Simulation::try_new`] fails: only for
+    /// `solver.formulation = "recursive"` on a model the recursive
+    /// formulation does not support (never for `global` or `auto`).
+    pub fn new(model: Model) -> Simulation {
+        Simulation::try_new(model).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// Sets up the model's initial state with zero inputs, with the
+    /// formulation of `solver.formulation`; fails (with the reason) when
+    /// `recursive` is asked for a model that formulation does not support.
+    pub fn try_new(model: Model) -> Result<Simulation, String> {
+        let engine = Engine::for_model(&model)
+            .map_err(|e| format!("solver.formulation = \"recursive\": {e}"))?;
+        Ok(Simulation::with_engine(model, engine))
+    }
+
+    /// A simulation that integrates with `engine` (made for `model`).
+    pub fn with_engine(model: Model, engine: Engine) -> Simulation {
+        let state = State::initial(&model);
+        let n = state.x.len();
+        let quat_offsets = model
+            .bodies
+            .iter()
+            .filter_map(|b| b.joint.quat_offset().map(|o| b.q_offset + o))
+            .collect();
+        Simulation {
+            inputs: Inputs::new(&model),
+            integrator: Integrator::new(&model, n),
+            motion: Motion::new(&model),
+            gimbal_jump: vec![0.0; model.devices.len()],
+            model,
+            state,
+            engine,
+            quat_offsets,
+            quat_norm_drift: 0.0,
+            rollback: vec![0.0; n],
+            inputs_pending: false,
+            evaluated: false,
+            quantities: zero_quantities(),
+        }
+    }
+
+    /// The formulation the integrator uses: `"global"` or `"recursive"`.
+    pub fn formulation_in_use(&self) -> &'static str {
+        self.engine.name()
+    }
+
+    pub fn layout(&self) -> StateLayout {
+        self.engine.layout()
+    }
+
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The state, to change it (the outputs are evaluated anew).
+    pub fn state_mut(&mut self) -> &mut State {
+        self.evaluated = false;
+        self.integrator.invalidate();
+        &mut self.state
+    }
+
+    pub fn inputs(&self) -> &Inputs {
+        &self.inputs
+    }
+
+    /// The inputs, to change them: the change takes effect (with the
+    /// impulse of a prescribed gimbal-rate jump) at the next
+    /// [`Simulation::inputs_changed`], [`Simulation::advance_to`] or
+    /// [`Simulation::evaluate`].
+    pub fn inputs_mut(&mut self) -> &mut Inputs {
+        self.inputs_pending = true;
+        self.evaluated = false;
+        &mut self.inputs
+    }
+
+    /// The inputs, to change them as if the state already carried them: no
+    /// impulse follows (for analyses that perturb the state and the inputs
+    /// independently, such as `linearize`).
+    pub fn inputs_mut_no_impulse(&mut self) -> &mut Inputs {
+        self.evaluated = false;
+        self.integrator.invalidate();
+        &mut self.inputs
+    }
+
+    /// Sets an input variable; `false` for a variable that is not an input.
+    pub fn set_input(&mut self, var: Var, value: f64) -> bool {
+        write_input(self.inputs_mut(), var, value)
+    }
+
+    /// The value of an input variable (no evaluation needed).
+    pub fn input(&self, var: Var) -> Option<f64> {
+        read_input(&self.inputs, var)
+    }
+
+    /// Largest `| |q| − 1 |` of a hinge quaternion before renormalisation.
+    pub fn quat_norm_drift(&self) -> f64 {
+        self.quat_norm_drift
+    }
+
+    /// State derivative at `x` with the current inputs (the formulation in
+    /// use; the outputs are not affected).
+    pub fn derivative(&mut self, x: &[f64], dx: &mut [f64]) -> Result<(), DynamicsError> {
+        derivative(&mut self.engine, &self.model, &self.inputs, x, dx)
+    }
+
+    /// The evolving part of the simulation.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            state: self.state.clone(),
+            inputs: self.inputs.clone(),
+            inputs_pending: self.inputs_pending,
+            quat_norm_drift: self.quat_norm_drift,
+            step_size: match &self.integrator {
+                Integrator::Rk4(_) => 0.0,
+                Integrator::Dopri5(d) => d.h,
+            },
+        }
+    }
+
+    /// Restores a snapshot taken from a simulation of the same model
+    /// (allocation-free when the sizes match).
+    pub fn restore(&mut self, s: &Snapshot) {
+        self.state.t = s.state.t;
+        self.state.x.copy_from_slice(&s.state.x);
+        self.inputs.copy_from(&s.inputs);
+        self.inputs_pending = s.inputs_pending;
+        self.quat_norm_drift = s.quat_norm_drift;
+        self.evaluated = false;
+        if let Integrator::Dopri5(d) = &mut self.integrator {
+            d.h = s.step_size;
+        }
+        self.integrator.invalidate();
+    }
+
+    /// Applies pending input changes: a prescribed gimbal whose rate
+    /// command changed takes the new rate through a momentum-conserving
+    /// impulse (eq. (7.4)), whose work the motors do; the integrator's
+    /// stored derivative is dropped. Called by [`Simulation::advance_to`]
+    /// and [`Simulation::evaluate`]; call it directly to see the error at
+    /// once.
+    pub fn inputs_changed(&mut self) -> Result<(), SimError> {
+        if !self.inputs_pending {
+            return Ok(());
+        }
+        self.inputs_pending = false;
+        self.evaluated = false;
+        self.integrator.invalidate();
+        let l = self.layout();
+        let mut any = false;
+        for (i, d) in self.model.devices.iter().enumerate() {
+            let jump = self.inputs.gamma_dot_cmd[i] - self.state.x[l.gamma_dot().start + i];
+            self.gimbal_jump[i] = if d.gimbal == Channel::Prescribed {
+                jump
+            } else {
+                0.0
+            };
+            any |= self.gimbal_jump[i] != 0.0;
+        }
+        if !any {
+            return Ok(());
+        }
+        let before = self.evaluated_quantities()?.kinetic;
+        let t = self.state.t;
+        let (model, x) = (&self.model, &self.state.x);
+        self.engine
+            .impulse(model, x, &self.inputs, &self.gimbal_jump)
+            .map_err(|error| SimError::Dynamics { t, error })?;
+        // Δz = [Δu | Δγ̇ | ΔΩ] onto the speeds of the state (eq. (6.1)).
+        let dz = self.engine.zdot();
+        let x = &mut self.state.x;
+        for (xi, d) in x[l.u()].iter_mut().zip(&dz[..l.nu]) {
+            *xi += d;
+        }
+        for (xi, d) in x[l.gamma_dot()].iter_mut().zip(&dz[l.nu..l.nu + l.nd]) {
+            *xi += d;
+        }
+        for (xi, d) in x[l.omega()].iter_mut().zip(&dz[l.nu + l.nd..]) {
+            *xi += d;
+        }
+        for (i, d) in self.model.devices.iter().enumerate() {
+            if d.gimbal == Channel::Prescribed {
+                x[l.gamma_dot().start + i] = self.inputs.gamma_dot_cmd[i];
+            }
+        }
+        self.evaluated = false;
+        let after = self.evaluated_quantities()?.kinetic;
+        // The motors do the impulsive work: the whole change of kinetic energy.
+        self.state.x[l.w_motor()] += after - before;
+        self.evaluated = false;
+        Ok(())
+    }
+
+    /// Advances from the current time to exactly `t_end`, after applying
+    /// pending input changes. On failure the state is left at the start
+    /// time (the last successful time).
+    pub fn advance_to(&mut self, t_end: f64) -> Result<(), SimError> {
+        self.inputs_changed()?;
+        let t0 = self.state.t;
+        if t_end <= t0 {
+            return Ok(());
+        }
+        self.evaluated = false;
+        self.rollback.copy_from_slice(&self.state.x);
+        let mut sys = Dynamics {
+            model: &self.model,
+            engine: &mut self.engine,
+            inputs: &self.inputs,
+            quat_offsets: &self.quat_offsets,
+            norm_drift: &mut self.quat_norm_drift,
+        };
+        let sol = &self.model.solver;
+        let result = match &mut self.integrator {
+            Integrator::Rk4(r) => r.integrate(&mut sys, t0, t_end, &mut self.state.x, sol.step),
+            Integrator::Dopri5(d) => {
+                let tol = Tolerances {
+                    rtol: sol.rtol,
+                    atol: sol.atol,
+                    h_max: sol.max_step,
+                    h_min: sol.min_step,
+                };
+                d.integrate(&mut sys, t0, t_end, &mut self.state.x, &tol)
+            }
+        };
+        match result {
+            Ok(()) => {
+                self.state.t = t_end;
+                Ok(())
+            }
+            Err(e) => {
+                // Back to the last successful time, `t0`.
+                self.state.x.copy_from_slice(&self.rollback);
+                self.integrator.invalidate();
+                Err(match e {
+                    StepError::Dynamics(error) => SimError::Dynamics { t: t0, error },
+                    StepError::StepTooSmall { t, h } => SimError::ToleranceNotMet { t, h },
+                })
+            }
+        }
+    }
+
+    /// Evaluates the formulation at the current state if it is not yet:
+    /// accelerations, motor torques, motion and system quantities.
+    fn evaluated_quantities(&mut self) -> Result<&SystemQuantities, SimError> {
+        if !self.evaluated {
+            let t = self.state.t;
+            let (model, x) = (&self.model, &self.state.x);
+            self.engine
+                .accelerations(model, x, &self.inputs)
+                .map_err(|error| SimError::Dynamics { t, error })?;
+            self.engine.motion(model, x, &mut self.motion);
+            self.quantities = system_quantities(model, &self.motion, x);
+            self.evaluated = true;
+        }
+        Ok(&self.quantities)
+    }
+
+    /// The outputs at the current state: applies pending input changes,
+    /// then evaluates (once per state and inputs).
+    pub fn evaluate(&mut self) -> Result<Outputs<'_>, SimError> {
+        self.inputs_changed()?;
+        self.evaluated_quantities()?;
+        Ok(Outputs::new(self))
+    }
+
+    /// The system quantities at the current state (see [`Simulation::evaluate`]).
+    pub fn quantities(&mut self) -> Result<SystemQuantities, SimError> {
+        Ok(*self.evaluate()?.quantities())
+    }
+
+    /// Restores the initial state and zero inputs.
+    pub fn reset(&mut self) {
+        self.state = State::initial(&self.model);
+        self.inputs = Inputs::new(&self.model);
+        self.integrator = Integrator::new(&self.model, self.state.x.len());
+        self.quat_norm_drift = 0.0;
+        self.inputs_pending = false;
+        self.evaluated = false;
+    }
+}

@@ -1,0 +1,28 @@
+//! Why a formulation could not compute the accelerations.
+
+use std::fmt;
+
+/// Why the accelerations could not be computed (either formulation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DynamicsError {
+    /// The mass matrix (or an articulated inertia, in the recursion) lost
+    /// positive definiteness at the given pivot: a singular configuration or
+    /// non-physical parameters.
+    MassMatrixNotPositiveDefinite { pivot: usize },
+    /// A state or input was NaN or infinite.
+    NonFinite,
+}
+
+impl fmt::Display for DynamicsError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            DynamicsError::MassMatrixNotPositiveDefinite { pivot } => write!(
+                f,
+                "the mass matrix is not positive definite (pivot {pivot}): singular configuration or non-physical parameters"
+            ),
+            DynamicsError::NonFinite => write!(f, "a state or input is not finite"),
+        }
+    }
+}
+
+impl std::error::Error for DynamicsError {}

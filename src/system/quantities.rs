@@ -1,0 +1,257 @@
+//! System-level quantities computed directly from the body and device
+//! velocities that a formulation reports (not from a mass matrix, so that
+//! they check it): momentum about the system centre of mass, energy
+//! (docs/derivation.md §8).
+
+use super::motion::{BodyMotion, Motion};
+use super::state::StateLayout;
+use crate::flex::body::FlexBody;
+use crate::flex::invariants::{Deformed, ModalInvariants};
+use crate::hinge::{hinge_deflection, MAX_HINGE_SPEEDS};
+use crate::model::Model;
+use nalgebra::Vector3;
+
+/// Momentum and energy of the whole system.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SystemQuantities {
+    /// Total angular momentum about the system centre of mass, N frame, eq. (8.1).
+    pub h_N: Vector3<f64>,
+    /// Linear momentum, N frame, eq. (8.2).
+    pub p_N: Vector3<f64>,
+    /// System centre of mass.
+    pub r_CN_N: Vector3<f64>,
+    /// Kinetic energy, eq. (8.3).
+    pub kinetic: f64,
+    /// Potential energy of hinge springs and gravity, eq. (8.3).
+    pub potential: f64,
+}
+
+impl SystemQuantities {
+    pub fn energy(&self) -> f64 {
+        self.kinetic + self.potential
+    }
+}
+
+/// Modal coordinates and rates of a flexible body in `x`.
+fn modal<'a>(f: &FlexBody, x: &'a [f64], nq: usize) -> (&'a [f64], &'a [f64]) {
+    let nm = f.n_modes;
+    (
+        &x[f.q_offset..f.q_offset + nm],
+        &x[nq + f.u_offset..nq + f.u_offset + nm],
+    )
+}
+
+/// The bodies given by modal invariants (SID form) with their motion,
+/// flexible data, invariants and deformed sums at `x` (eq. (11.3), (11.6)).
+fn sid_bodies<'a>(
+    model: &'a Model,
+    motion: &'a Motion,
+    x: &'a [f64],
+    nq: usize,
+) -> impl Iterator<Item = (&'a BodyMotion, &'a FlexBody, &'a ModalInvariants, Deformed)> + 'a {
+    model.bodies.iter().enumerate().filter_map(move |(j, b)| {
+        let f = b.flex.as_ref()?;
+        let inv = f.invariants.as_ref()?;
+        let (eta, eta_d) = modal(f, x, nq);
+        Some((&motion.bodies[j], f, inv, inv.deformed(eta, eta_d)))
+    })
+}
+
+/// Visits every mass point once, `visit(m, r, v)` in N: the rigid part of
+/// each body at its centre of mass, and the particles of flexible bodies
+/// (eq. (10.1)).
+fn mass_points(
+    model: &Model,
+    motion: &Motion,
+    x: &[f64],
+    nq: usize,
+    visit: &mut dyn FnMut(f64, Vector3<f64>, Vector3<f64>),
+) {
+    for (j, b) in model.bodies.iter().enumerate() {
+        let bk = &motion.bodies[j];
+        if b.mass > 0.0 {
+            let rho_c = bk.C_N_B * b.r_CB_B;
+            visit(
+                b.mass,
+                bk.r_BN_N + rho_c,
+                bk.v_BN_N + bk.omega_BN_N.cross(&rho_c),
+            );
+        }
+        if let Some(fb) = &b.flex {
+            let (eta, eta_d) = modal(fb, x, nq);
+            for pt in &fb.particles {
+                let (rho, vel, _) =
+                    fb.point_motion(&pt.r_PB_B, &pt.phi, pt.fs.as_ref(), eta, eta_d);
+                let rho = bk.C_N_B * rho;
+                let v = bk.v_BN_N + bk.omega_BN_N.cross(&rho) + bk.C_N_B * vel;
+                visit(pt.mass, bk.r_BN_N + rho, v);
+            }
+        }
+    }
+}
+
+/// Momentum and energy at state `x` from the `motion` a formulation
+/// reported for it.
+pub fn system_quantities(model: &Model, motion: &Motion, x: &[f64]) -> SystemQuantities {
+    let l = StateLayout::of(model);
+    let mut mass = 0.0;
+    let mut first = Vector3::zeros();
+    let mut p = Vector3::zeros();
+    mass_points(model, motion, x, l.nq, &mut |m, r, v| {
+        mass += m;
+        first += r * m;
+        p += v * m;
+    });
+    // SID bodies from their invariants (eq. (11.11)): Σ m = m,
+    // Σ m r = m r_B + C s, Σ m v = m v_B + ω × C s + C ṡ.
+    for (bk, _, inv, d) in sid_bodies(model, motion, x, l.nq) {
+        let s_n = bk.C_N_B * d.s;
+        mass += inv.mass;
+        first += bk.r_BN_N * inv.mass + s_n;
+        p += bk.v_BN_N * inv.mass + bk.omega_BN_N.cross(&s_n) + bk.C_N_B * d.s_dot;
+    }
+    let r_c = first / mass;
+    let v_c = p / mass;
+    let mut q = SystemQuantities {
+        h_N: Vector3::zeros(),
+        p_N: p,
+        r_CN_N: r_c,
+        kinetic: 0.0,
+        potential: 0.0,
+    };
+    let g = model.gravity;
+    mass_points(model, motion, x, l.nq, &mut |m, r, vel| {
+        q.h_N += (r - r_c).cross(&(vel - v_c)) * m;
+        q.kinetic += 0.5 * m * vel.norm_squared();
+        q.potential -= m * g.dot(&r);
+    });
+    add_sid_bodies(model, motion, x, l, &mut q, v_c);
+    add_rotary_and_elastic(model, motion, x, l, &mut q);
+    add_devices(model, motion, x, l, &mut q);
+    q
+}
+
+/// SID bodies (eq. (11.11)), with d = r_B − r_c, e = v_B − v_c, body axes
+/// for the invariants:
+///   H += m d × e + d × (ω × s + ṡ) + s × e + C (J ω + h_el),
+///   T += ½ (m |v_B|² + 2 v_B·(ω × s + ṡ) + ωᵀ J ω + 2 ω·h_el + η̇ᵀ M η̇),
+///   V −= g·(m r_B + s).
+fn add_sid_bodies(
+    model: &Model,
+    motion: &Motion,
+    x: &[f64],
+    l: StateLayout,
+    q: &mut SystemQuantities,
+    v_c: Vector3<f64>,
+) {
+    let (r_c, g) = (q.r_CN_N, model.gravity);
+    for (bk, fb, inv, dd) in sid_bodies(model, motion, x, l.nq) {
+        let c = bk.C_N_B;
+        let (s_n, sd_n) = (c * dd.s, c * dd.s_dot);
+        let w_b = c.transpose() * bk.omega_BN_N;
+        let rel_v = bk.omega_BN_N.cross(&s_n) + sd_n;
+        let d = bk.r_BN_N - r_c;
+        let e = bk.v_BN_N - v_c;
+        q.h_N +=
+            d.cross(&e) * inv.mass + d.cross(&rel_v) + s_n.cross(&e) + c * (dd.j * w_b + dd.h_el);
+        let (_, eta_d) = modal(fb, x, l.nq);
+        let mut tm = 0.0;
+        for m in 0..fb.n_modes {
+            for n in 0..fb.n_modes {
+                tm += eta_d[m] * fb.modal_mass[(m, n)] * eta_d[n];
+            }
+        }
+        q.kinetic += 0.5
+            * (inv.mass * bk.v_BN_N.norm_squared()
+                + 2.0 * bk.v_BN_N.dot(&rel_v)
+                + w_b.dot(&(dd.j * w_b))
+                + 2.0 * w_b.dot(&dd.h_el)
+                + tm);
+        q.potential -= g.dot(&(bk.r_BN_N * inv.mass + s_n));
+    }
+}
+
+/// Each body's rotational inertia about its centre of mass, its hinge
+/// springs (eq. (8.3)), and a flexible body's rotary inertia and modal
+/// strain energy (eq. (10.4), (10.8)).
+fn add_rotary_and_elastic(
+    model: &Model,
+    motion: &Motion,
+    x: &[f64],
+    l: StateLayout,
+    q: &mut SystemQuantities,
+) {
+    for (j, b) in model.bodies.iter().enumerate() {
+        let bk = &motion.bodies[j];
+        let iw = bk.C_N_B * b.I_C_B * bk.C_N_B.transpose() * bk.omega_BN_N;
+        q.h_N += iw;
+        q.kinetic += 0.5 * bk.omega_BN_N.dot(&iw);
+        let jt = &b.joint;
+        if jt.nu > 0 {
+            let mut d = [0.0; MAX_HINGE_SPEEDS];
+            hinge_deflection(jt, &x[b.q_offset..b.q_offset + jt.nq], &mut d);
+            for k in 0..jt.nu {
+                q.potential += 0.5 * jt.stiffness[k] * d[k] * d[k];
+            }
+        }
+        if let Some(fb) = &b.flex {
+            let nm = fb.n_modes;
+            let (eta, eta_d) = modal(fb, x, l.nq);
+            // Rotary inertia, body frame: h = I ω + Σ (IΨ)_m η̇_m, eq. (10.4)
+            // (zero for a SID body, whose invariants carry it).
+            let w_b = bk.C_N_B.transpose() * bk.omega_BN_N;
+            let mut hr = fb.rot_inertia * w_b;
+            let mut t2 = w_b.dot(&(fb.rot_inertia * w_b));
+            for m in 0..nm {
+                hr += fb.rot_psi[m] * eta_d[m];
+                t2 += 2.0 * w_b.dot(&fb.rot_psi[m]) * eta_d[m];
+                for n in 0..nm {
+                    t2 += eta_d[m] * fb.rot_psi_psi[(m, n)] * eta_d[n];
+                    // Modal strain energy ½ ηᵀ K η, eq. (10.8).
+                    q.potential += 0.5 * eta[m] * fb.stiffness[(m, n)] * eta[n];
+                }
+            }
+            q.h_N += bk.C_N_B * hr;
+            q.kinetic += 0.5 * t2;
+        }
+    }
+}
+
+/// Gimbal and rotor of every device: the momentum about the device's centre
+/// of mass `h = J ω_n + J_g γ̇ ĝ + I_Ws Ω ŝ` (eq. (6.2)) and
+/// `½ ω_Gᵀ I_G ω_G + ½ ω_Wᵀ I_W ω_W` written with the device axes
+/// (eq. (8.3)); the translational part is in the carrying body's mass.
+fn add_devices(
+    model: &Model,
+    motion: &Motion,
+    x: &[f64],
+    l: StateLayout,
+    q: &mut SystemQuantities,
+) {
+    let gdot = &x[l.gamma_dot()];
+    let om = &x[l.omega()];
+    for (i, d) in model.devices.iter().enumerate() {
+        let dm = &motion.devices[i];
+        let (g, s, t, w_n) = (dm.g_N, dm.s_N, dm.t_N, dm.omega_nN_N);
+        let jn = s * s.transpose() * d.j_s + t * t.transpose() * d.j_t + g * g.transpose() * d.j_g;
+        q.h_N += jn * w_n + g * (d.j_g * gdot[i]) + s * (d.i_ws * om[i]);
+        let w_g = w_n + g * gdot[i];
+        let (ws_, wt_, wg_) = (w_g.dot(&s), w_g.dot(&t), w_g.dot(&g));
+        q.kinetic += 0.5 * (d.i_gs * ws_ * ws_ + d.i_gt * wt_ * wt_ + d.i_gg * wg_ * wg_);
+        let wws = ws_ + om[i];
+        q.kinetic += 0.5 * (d.i_ws * wws * wws + d.i_wt * (wt_ * wt_ + wg_ * wg_));
+    }
+}
+
+/// Momentum and energy at `x` from formulation `f` after its
+/// `accelerations` at `x` (allocates the motion: for analyses and tests,
+/// not the stepping path).
+pub fn quantities_at<F: super::Formulation + ?Sized>(
+    f: &F,
+    model: &Model,
+    x: &[f64],
+) -> SystemQuantities {
+    let mut motion = Motion::new(model);
+    f.motion(model, x, &mut motion);
+    system_quantities(model, &motion, x)
+}
