@@ -13,6 +13,7 @@ pub mod cli;
 pub mod csv;
 pub mod dynamics;
 pub mod examples;
+pub mod fmi_meta;
 pub mod flex;
 pub mod hinge;
 pub mod integrate;

@@ -8,7 +8,7 @@ use crate::fmi2::*;
 use crate::machine::{Func, State};
 use gyroflex::model::schema::Method;
 use gyroflex::model::{Model, ModelFile};
-use gyroflex::package::description::{guid_of_json, LOG_CATEGORIES};
+use gyroflex::fmi_meta::{guid_of_json, LOG_CATEGORIES};
 use gyroflex::parameters::{FmuCausality, FmuKind, FmuTable, ParamKey};
 use gyroflex::simulation::Simulation;
 use gyroflex::simulation::{SimError, Snapshot};

@@ -4,11 +4,11 @@
 //! `ScalarVariable` index (1-based, used by `ModelStructure`) = value
 //! reference + 1.
 
+use crate::fmi_meta::{guid_of_json, LOG_CATEGORIES};
 use crate::model::{Model, ModelFile};
 use crate::parameters::{FmuCausality, FmuKind, FmuTable, ParamKey, FORMULATION_CODES};
 use quick_xml::events::{BytesDecl, Event};
 use quick_xml::Writer;
-use sha2::{Digest, Sha256};
 
 /// The model specification as the JSON the FMU reads from
 /// `resources/model.json`. JSON has no infinity: `serde_json` writes `null`
@@ -33,29 +33,10 @@ fn drop_nulls(v: &mut serde_json::Value) {
 }
 
 /// The GUID: a SHA-256 of the canonical model JSON and the engine version,
-/// written as `{8-4-4-4-12}` hexadecimal digits. The FMU computes it again
-/// from `resources/model.json` in `fmi2Instantiate`.
+/// written as `{8-4-4-4-12}` hexadecimal digits ([`guid_of_json`]). The FMU
+/// computes it again from `resources/model.json` in `fmi2Instantiate`.
 pub fn guid(spec: &ModelFile) -> String {
     guid_of_json(&canonical_json(spec))
-}
-
-/// The GUID of canonical model JSON text.
-pub fn guid_of_json(json: &str) -> String {
-    let mut h = Sha256::new();
-    h.update(b"gyroflex ");
-    h.update(env!("CARGO_PKG_VERSION").as_bytes());
-    h.update(b"\n");
-    h.update(json.as_bytes());
-    let d = h.finalize();
-    let hex: String = d[..16].iter().map(|b| format!("{b:02x}")).collect();
-    format!(
-        "{{{}-{}-{}-{}-{}}}",
-        &hex[0..8],
-        &hex[8..12],
-        &hex[12..16],
-        &hex[16..20],
-        &hex[20..32]
-    )
 }
 
 /// SI base-unit exponents `(kg, m, s, rad)` of every unit the variables use.
@@ -99,17 +80,6 @@ pub fn xml_double(x: f64) -> String {
         format!("{x}")
     }
 }
-
-/// Log categories of the FMU (`fmi2SetDebugLogging`).
-pub const LOG_CATEGORIES: [(&str, &str); 4] = [
-    (
-        "logStatusError",
-        "Errors: misuse of the API, bad values, failed steps",
-    ),
-    ("logStatusWarning", "Warnings"),
-    ("logStatusDiscard", "Steps the solver could not complete"),
-    ("logAll", "Every call (debug)"),
-];
 
 /// The value of a variable in the specification, for `start`.
 fn start_value(spec: &ModelFile, kind: FmuKind) -> Option<String> {
