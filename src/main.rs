@@ -144,7 +144,14 @@ fn run(cli: Cli) -> Result<(), String> {
             library,
         } => {
             let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
-            eprintln!("{}", build::run(&m, output.as_deref(), library.as_deref())?);
+            let file = model.as_deref().map_or_else(
+                || gyroflex::examples::BUILTIN_NAME.to_string(),
+                |p| p.display().to_string(),
+            );
+            eprintln!(
+                "{}",
+                build::run(&m, &file, output.as_deref(), library.as_deref())?
+            );
             Ok(())
         }
         Command::Matrices {

@@ -141,3 +141,60 @@ fn simulate_rejects_an_unknown_input_column() {
         "{err}"
     );
 }
+
+/// `gyroflex build` refuses a model whose chosen formulation cannot run it
+/// (the recursion on SID bodies), with the one-line
+/// `error: FILE: solver.formulation: …`, and writes no FMU.
+#[test]
+fn build_refuses_a_model_the_chosen_formulation_cannot_run() {
+    let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("data")).unwrap();
+    for side in ["left", "right"] {
+        let f = format!("data/solar_array_{side}_sid.json");
+        std::fs::copy(models.join(&f), dir.path().join(&f)).unwrap();
+    }
+    let text = std::fs::read_to_string(models.join("bus_4vscmg_sid_arrays.toml")).unwrap();
+    assert!(text.contains("[solver]\n") && !text.contains("formulation"));
+    let text = text.replacen("[solver]\n", "[solver]\nformulation = \"recursive\"\n", 1);
+    let model = dir.path().join("sid_recursive.toml");
+    std::fs::write(&model, text).unwrap();
+    // A stand-in library: the refusal comes before it would be bundled.
+    let lib = dir.path().join("libgyroflex_fmu.so");
+    std::fs::write(&lib, b"not a library").unwrap();
+    let fmu = dir.path().join("out.fmu");
+    let out = gyroflex()
+        .arg("build")
+        .arg(&model)
+        .arg("-o")
+        .arg(&fmu)
+        .arg("--library")
+        .arg(&lib)
+        .output()
+        .unwrap();
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(!out.status.success(), "{err}");
+    let want = format!("error: {}: solver.formulation: ", model.display());
+    assert!(err.starts_with(&want), "{err}");
+    assert!(err.contains("recursive"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(!fmu.exists());
+    // The same model with the global formulation is packaged.
+    let text = std::fs::read_to_string(&model).unwrap();
+    std::fs::write(&model, text.replace("\"recursive\"", "\"global\"")).unwrap();
+    let out = gyroflex()
+        .arg("build")
+        .arg(&model)
+        .arg("-o")
+        .arg(&fmu)
+        .arg("--library")
+        .arg(&lib)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(fmu.is_file());
+}

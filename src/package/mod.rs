@@ -12,7 +12,7 @@ pub mod description;
 pub mod documentation;
 pub mod library;
 
-use crate::model::Model;
+use crate::model::{Model, ModelError};
 use std::path::{Path, PathBuf};
 
 /// Platform folder of the binaries inside the FMU.
@@ -65,8 +65,20 @@ pub fn layout(model: &Model, library: &[u8]) -> Vec<Entry> {
     ]
 }
 
+/// Refuses a model whose chosen formulation cannot run it
+/// (`solver.formulation = "recursive"` on a model the recursion does not
+/// support): its FMU would fail in `fmi2Instantiate`. The error names the
+/// field; the caller adds the file.
+pub fn check_runnable(model: &Model) -> Result<(), ModelError> {
+    crate::simulation::formulation_for(model)
+        .map(|_| ())
+        .map_err(|e| ModelError::new("solver.formulation", e.to_string()))
+}
+
 /// Builds the FMU of `model` at `out`; returns the library it bundled.
+/// Refuses a model [`check_runnable`] refuses (named by its `name`).
 pub fn build_fmu(model: &Model, out: &Path, opts: &PackageOptions) -> Result<PathBuf, String> {
+    check_runnable(model).map_err(|e| e.in_file(&format!("model {}", model.name)).to_string())?;
     let lib = match &opts.library {
         Some(p) => p.clone(),
         None => library::locate()?,
