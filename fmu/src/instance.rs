@@ -6,9 +6,9 @@
 
 use crate::fmi2::*;
 use crate::machine::{Func, State};
+use gyroflex::fmi_meta::{guid_of_json, LOG_CATEGORIES};
 use gyroflex::model::schema::Method;
 use gyroflex::model::{Model, ModelFile};
-use gyroflex::fmi_meta::{guid_of_json, LOG_CATEGORIES};
 use gyroflex::parameters::{FmuCausality, FmuKind, FmuTable, ParamKey};
 use gyroflex::simulation::Simulation;
 use gyroflex::simulation::{SimError, Snapshot};
@@ -46,8 +46,10 @@ pub struct Logger {
     pub env: fmi2ComponentEnvironment,
 }
 
-// The logger is a C function and the environment an opaque pointer the
-// importer gave this instance; the instance is used by one thread at a time.
+// SAFETY: the logger is a C function and the environment an opaque pointer
+// the importer gave this instance; the FMU only passes the environment
+// back to the logger, and an instance is used by one thread at a time
+// (FMI 2.0, section 2.1.5: instances may run in different threads).
 unsafe impl Send for Logger {}
 
 impl Logger {
@@ -130,20 +132,23 @@ impl Saved {
         if r.take(8)? != SAVED_MAGIC {
             return Err("not a gyroflex FMU state (bad header)".into());
         }
-        let n = r.u64()? as usize;
+        let n = usize::try_from(r.u64()?).map_err(|_| "bad GUID length")?;
         let guid = String::from_utf8(r.take(n)?.to_vec()).map_err(|_| "bad GUID text")?;
-        let machine = State::from_u8(r.take(1)?[0]).ok_or("bad machine state")?;
-        let inputs_dirty = r.take(1)?[0] != 0;
-        let has_stop = r.take(1)?[0] != 0;
+        // Only states fmi2GetFMUstate can save (not error or fatal).
+        let machine = State::from_u8(r.u8()?)
+            .filter(|&s| Func::GetFMUstate.allowed().contains(s))
+            .ok_or("bad machine state")?;
+        let inputs_dirty = r.u8()? != 0;
+        let has_stop = r.u8()? != 0;
         let last_successful_time = r.f64()?;
         let start_time = r.f64()?;
         let stop = r.f64()?;
-        let np = r.u64()? as usize;
+        let np = usize::try_from(r.u64()?).unwrap_or(usize::MAX);
         if np > b.len() / 8 {
             return Err("bad parameter count".into());
         }
         let params = (0..np).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
-        let ns = r.u64()? as usize;
+        let ns = usize::try_from(r.u64()?).map_err(|_| "bad snapshot length")?;
         let snapshot = Snapshot::from_bytes(r.take(ns)?, model)?;
         if r.at != b.len() {
             return Err(format!(
@@ -177,12 +182,50 @@ impl<'a> Reader<'a> {
         self.at = end;
         Ok(s)
     }
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], String> {
+        let at = self.at;
+        self.take(N)?
+            .try_into()
+            .map_err(|_| format!("the state ends early (at byte {at})"))
+    }
+    fn u8(&mut self) -> Result<u8, String> {
+        Ok(self.array::<1>()?[0])
+    }
     fn u64(&mut self) -> Result<u64, String> {
-        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+        Ok(u64::from_le_bytes(self.array()?))
     }
     fn f64(&mut self) -> Result<f64, String> {
-        Ok(f64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+        Ok(f64::from_le_bytes(self.array()?))
     }
+}
+
+/// A fault unless `values` has one element per value reference (the entry
+/// points pass both with the importer's `nvr`; the Rust API may not).
+fn same_length<T>(what: &str, vrs: &[fmi2ValueReference], values: &[T]) -> Res {
+    if vrs.len() == values.len() {
+        Ok(())
+    } else {
+        Err(Fault::error(format!(
+            "{what}: {} value references but {} values",
+            vrs.len(),
+            values.len()
+        )))
+    }
+}
+
+/// Whether `Simulation::restore` can copy `snap` into `sim` (it copies
+/// slices, which panics on a length mismatch).
+fn fits(sim: &Simulation, snap: &Snapshot) -> bool {
+    let (a, b) = (&sim.inputs, &snap.inputs);
+    sim.state.x.len() == snap.state.x.len()
+        && a.u_g_cmd.len() == b.u_g_cmd.len()
+        && a.u_s_cmd.len() == b.u_s_cmd.len()
+        && a.gamma_dot_cmd.len() == b.gamma_dot_cmd.len()
+        && a.omega_cmd.len() == b.omega_cmd.len()
+        && a.omega_dot_cmd.len() == b.omega_dot_cmd.len()
+        && a.tau.len() == b.tau.len()
+        && a.f_ext.len() == b.f_ext.len()
+        && a.t_ext.len() == b.t_ext.len()
 }
 
 /// Relative tolerance on communication points.
@@ -250,10 +293,13 @@ impl Instance {
                 file.display()
             ));
         }
-        Ok(Instance::from_model(name, own, model, logger, logging_on))
+        Instance::try_from_model(name, own, model, logger, logging_on)
     }
 
     /// An instance of an already built model (for tests of the Rust API).
+    ///
+    /// Panics where [`Instance::try_from_model`] fails; the entry points
+    /// never call it.
     pub fn from_model(
         name: &str,
         guid: String,
@@ -261,6 +307,21 @@ impl Instance {
         logger: Logger,
         logging_on: bool,
     ) -> Instance {
+        Instance::try_from_model(name, guid, model, logger, logging_on)
+            .unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// An instance of an already built model, or why its simulation cannot
+    /// be set up (`solver.formulation = "recursive"` on a model that
+    /// formulation does not support).
+    pub fn try_from_model(
+        name: &str,
+        guid: String,
+        model: Model,
+        logger: Logger,
+        logging_on: bool,
+    ) -> Result<Instance, String> {
+        let sim = Simulation::try_new(model.clone())?;
         let table = FmuTable::new(&model);
         let output_vrs: Vec<usize> = table.outputs().map(|(i, _)| i).collect();
         let strings = table
@@ -274,7 +335,7 @@ impl Instance {
             })
             .collect();
         let start_time = model.simulation.t_start;
-        Instance {
+        Ok(Instance {
             name: CString::new(name.replace('\0', "")).unwrap_or_default(),
             logger,
             logging_on,
@@ -292,9 +353,9 @@ impl Instance {
             last_successful_time: start_time,
             strings,
             table,
-            sim: Simulation::new(model.clone()),
+            sim,
             base_model: model,
-        }
+        })
     }
 
     /// Logs a message: errors, discards and fatal errors always (when there
@@ -319,19 +380,6 @@ impl Instance {
         self.logging_on && self.categories[LOG_CATEGORIES.len() - 1]
     }
 
-    /// Checks the state machine for `f`.
-    pub fn check(&self, f: Func) -> Res {
-        if f.allowed().contains(self.state) {
-            Ok(())
-        } else {
-            Err(Fault::error(format!(
-                "{} is not allowed in state {}",
-                f.name(),
-                self.state.name()
-            )))
-        }
-    }
-
     /// Turns a method's result into a status: logs a fault, and an error
     /// moves the instance to the error state.
     pub fn finish(&mut self, r: Res) -> fmi2Status {
@@ -348,7 +396,6 @@ impl Instance {
     }
 
     pub fn set_debug_logging(&mut self, on: bool, categories: &[&str]) -> Res {
-        self.check(Func::SetDebugLogging)?;
         self.logging_on = on;
         if categories.is_empty() {
             self.categories = [on; LOG_CATEGORIES.len()];
@@ -380,7 +427,6 @@ impl Instance {
         stop: Option<f64>,
         tolerance: Option<f64>,
     ) -> Res {
-        self.check(Func::SetupExperiment)?;
         if let Some(tol) = tolerance {
             if !(tol.is_finite() && tol > 0.0) {
                 return Err(Fault::error(format!(
@@ -420,7 +466,6 @@ impl Instance {
     }
 
     pub fn enter_initialization_mode(&mut self) -> Res {
-        self.check(Func::EnterInitializationMode)?;
         self.state = State::InitializationMode;
         Ok(())
     }
@@ -448,7 +493,6 @@ impl Instance {
     }
 
     pub fn exit_initialization_mode(&mut self) -> Res {
-        self.check(Func::ExitInitializationMode)?;
         self.apply_parameters()?;
         self.refresh()
             .map_err(|e| Fault::error(format!("fmi2ExitInitializationMode: {e}")))?;
@@ -458,7 +502,6 @@ impl Instance {
     }
 
     pub fn terminate(&mut self) -> Res {
-        self.check(Func::Terminate)?;
         self.state = State::Terminated;
         Ok(())
     }
@@ -466,8 +509,10 @@ impl Instance {
     /// Back to the state after `fmi2Instantiate`: the model as read,
     /// parameters at their start values, zero inputs, default experiment.
     pub fn reset(&mut self) -> Res {
-        self.check(Func::Reset)?;
-        self.sim = Simulation::new(self.base_model.clone());
+        // The base model was accepted by fmi2Instantiate, so this does not
+        // fail; if it did, nothing has changed yet.
+        self.sim = Simulation::try_new(self.base_model.clone())
+            .map_err(|e| Fault::error(format!("fmi2Reset: {e}")))?;
         self.spec = self.base_model.spec.clone();
         self.params_dirty = false;
         self.inputs_dirty = false;
@@ -512,7 +557,7 @@ impl Instance {
     }
 
     pub fn get_real(&mut self, vrs: &[fmi2ValueReference], values: &mut [f64]) -> Res {
-        self.check(Func::Get)?;
+        same_length("fmi2GetReal", vrs, values)?;
         let needs_outputs = vrs.iter().any(|&vr| {
             self.table
                 .variables
@@ -527,17 +572,23 @@ impl Instance {
                 Fault::error(format!("fmi2GetReal: cannot evaluate the outputs: {e}"))
             })?;
         }
-        for (k, &vr) in vrs.iter().enumerate() {
+        for (&vr, value) in vrs.iter().zip(values) {
             let i = self.variable(vr)?;
             let v = &self.table.variables[i];
-            values[k] = match v.kind {
+            let missing = || {
+                Fault::error(format!(
+                    "fmi2GetReal: {} (value reference {vr}) has no value (internal error)",
+                    v.name
+                ))
+            };
+            *value = match v.kind {
                 FmuKind::Var(gyroflex::variables::Var::Time) => self.sim.state.t,
                 FmuKind::Var(var) if v.causality == FmuCausality::Input => {
-                    gyroflex::variables::read_input(&self.sim, var).expect("an input")
+                    gyroflex::variables::read_input(&self.sim, var).ok_or_else(missing)?
                 }
                 FmuKind::Var(_) => {
-                    let pos = self.output_vrs.binary_search(&i).expect("an output");
-                    self.outputs[pos]
+                    let pos = self.output_vrs.binary_search(&i).ok();
+                    *pos.and_then(|p| self.outputs.get(p)).ok_or_else(missing)?
                 }
                 FmuKind::Param(p) => p.get(&self.spec),
                 FmuKind::Str(_) => {
@@ -552,12 +603,11 @@ impl Instance {
     }
 
     pub fn set_real(&mut self, vrs: &[fmi2ValueReference], values: &[f64]) -> Res {
-        self.check(Func::Set)?;
+        same_length("fmi2SetReal", vrs, values)?;
         // Check everything first: a failed call changes nothing.
-        for (k, &vr) in vrs.iter().enumerate() {
+        for (&vr, &x) in vrs.iter().zip(values) {
             let i = self.variable(vr)?;
             let v = &self.table.variables[i];
-            let x = values[k];
             match (v.causality, v.kind) {
                 (FmuCausality::Input, _) => {
                     if !x.is_finite() {
@@ -596,32 +646,32 @@ impl Instance {
                 }
             }
         }
-        for (k, &vr) in vrs.iter().enumerate() {
-            match self.table.variables[vr as usize].kind {
-                FmuKind::Var(var) => {
-                    write_input(&mut self.sim, var, values[k]);
+        for (&vr, &x) in vrs.iter().zip(values) {
+            // Every reference is known and settable (checked above).
+            match self.table.variables.get(vr as usize).map(|v| v.kind) {
+                Some(FmuKind::Var(var)) => {
+                    write_input(&mut self.sim, var, x);
                     self.inputs_dirty = true;
                     self.outputs_stale = true;
                 }
-                FmuKind::Param(p) => {
-                    p.set(&mut self.spec, values[k]);
+                Some(FmuKind::Param(p)) => {
+                    p.set(&mut self.spec, x);
                     self.params_dirty = true;
                     self.outputs_stale = true;
                 }
-                FmuKind::Str(_) => unreachable!("checked above"),
+                Some(FmuKind::Str(_)) | None => {}
             }
         }
         Ok(())
     }
 
     /// Checks a call on Integer or Boolean variables (this FMU has none).
-    pub fn no_variables_of_type(&self, kind: &str, vrs: &[fmi2ValueReference], set: bool) -> Res {
-        self.check(if set { Func::Set } else { Func::Get })?;
+    pub fn no_variables_of_type(&self, kind: &str, vrs: &[fmi2ValueReference]) -> Res {
         if let Some(&vr) = vrs.first() {
-            self.variable(vr)?;
+            let i = self.variable(vr)?;
             return Err(Fault::error(format!(
                 "value reference {vr} ({}) is not a {kind} variable: this FMU has no {kind} variables",
-                self.table.variables[vr as usize].name
+                self.table.variables[i].name
             )));
         }
         Ok(())
@@ -630,10 +680,10 @@ impl Instance {
     /// Pointers to the String values; they stay valid until the instance
     /// is freed (longer than the standard's "until the next call").
     pub fn get_string(&self, vrs: &[fmi2ValueReference], out: &mut [fmi2String]) -> Res {
-        self.check(Func::Get)?;
-        for (k, &vr) in vrs.iter().enumerate() {
+        same_length("fmi2GetString", vrs, out)?;
+        for (&vr, out) in vrs.iter().zip(out) {
             let i = self.variable(vr)?;
-            out[k] = match &self.strings[i] {
+            *out = match self.strings.get(i).and_then(Option::as_ref) {
                 Some(s) => s.as_ptr(),
                 None => {
                     return Err(Fault::error(format!(
@@ -647,7 +697,6 @@ impl Instance {
     }
 
     pub fn set_string(&self, vrs: &[fmi2ValueReference]) -> Res {
-        self.check(Func::Set)?;
         if let Some(&vr) = vrs.first() {
             let i = self.variable(vr)?;
             return Err(Fault::error(format!(
@@ -659,7 +708,6 @@ impl Instance {
     }
 
     pub fn do_step(&mut self, cp: f64, h: f64) -> Res {
-        self.check(Func::DoStep)?;
         if !(h > 0.0 && h.is_finite()) {
             return Err(Fault::error(format!(
                 "fmi2DoStep: expected communicationStepSize > 0, found {h}"
@@ -706,9 +754,8 @@ impl Instance {
         Ok(())
     }
 
-    pub fn last_successful_time(&self) -> Res<f64> {
-        self.check(Func::GetStatus)?;
-        Ok(self.last_successful_time)
+    pub fn last_successful_time(&self) -> f64 {
+        self.last_successful_time
     }
 
     fn param_values(&self) -> Vec<f64> {
@@ -719,7 +766,6 @@ impl Instance {
     }
 
     pub fn save(&self) -> Res<Saved> {
-        self.check(Func::GetFMUstate)?;
         Ok(Saved {
             guid: self.guid.clone(),
             machine: self.state,
@@ -733,7 +779,6 @@ impl Instance {
     }
 
     pub fn restore(&mut self, s: &Saved) -> Res {
-        self.check(Func::SetFMUstate)?;
         if s.guid != self.guid {
             return Err(Fault::error(format!(
                 "fmi2SetFMUstate: the state belongs to another model (GUID {}, this FMU {})",
@@ -745,6 +790,12 @@ impl Instance {
             return Err(Fault::error(
                 "fmi2SetFMUstate: the state has a different parameter list",
             ));
+        }
+        // A deserialized state's values come from the importer's bytes:
+        // refuse what `ParamKey::set` cannot write (it panics on them).
+        for (k, &x) in keys.iter().zip(&s.params) {
+            k.check_value(x)
+                .map_err(|e| Fault::error(format!("fmi2SetFMUstate: {e}")))?;
         }
         if self.param_values() != s.params {
             for (k, &x) in keys.iter().zip(&s.params) {
@@ -758,6 +809,11 @@ impl Instance {
             self.apply_parameters()
                 .map_err(|f| Fault::error(format!("fmi2SetFMUstate: {}", f.message)))?;
         }
+        if !fits(&self.sim, &s.snapshot) {
+            return Err(Fault::error(
+                "fmi2SetFMUstate: the state's sizes do not match this model's",
+            ));
+        }
         self.sim.restore(&s.snapshot);
         self.inputs_dirty = s.inputs_dirty;
         self.last_successful_time = s.last_successful_time;
@@ -769,7 +825,6 @@ impl Instance {
     }
 
     pub fn deserialize(&self, bytes: &[u8]) -> Res<Saved> {
-        self.check(Func::DeSerializeFMUstate)?;
         let s = Saved::from_bytes(bytes, &self.sim.model)
             .map_err(|e| Fault::error(format!("fmi2DeSerializeFMUstate: {e}")))?;
         if s.guid != self.guid {
@@ -779,11 +834,5 @@ impl Instance {
             )));
         }
         Ok(s)
-    }
-
-    /// For the optional functions this FMU does not provide.
-    pub fn unsupported(&self, f: Func, why: &str) -> Res {
-        self.check(f)?;
-        Err(Fault::error(format!("{}: {why}", f.name())))
     }
 }

@@ -3,17 +3,38 @@
 //! The FMI 2.0 co-simulation interface of the gyroflex engine, as a shared
 //! library (`libgyroflex_fmu.so`, renamed `<modelIdentifier>.so` by
 //! `gyroflex build`). Every entry point is a thin `extern "C"` wrapper that
-//! checks its pointers, then calls a safe method of [`instance::Instance`]
-//! inside `catch_unwind`: a panic is logged, returns `fmi2Fatal` and poisons
+//! turns its pointers into references, then calls a safe method of
+//! [`instance::Instance`] through [`with`]: `with` checks the function
+//! against the state table ([`machine::TABLE`]), then runs the method
+//! inside `catch_unwind`. A panic is logged, returns `fmi2Fatal` and poisons
 //! that instance only (its state becomes `fatal`).
 //!
 //! # Safety
 //!
-//! The functions are called by an FMI importer under the FMI 2.0 rules:
-//! a non-NULL `fmi2Component` was returned by `fmi2Instantiate` and not
-//! freed; arrays have the lengths passed with them; an `fmi2FMUstate` came
-//! from this FMU. NULL components and NULL arrays are detected and reported
-//! with `fmi2Error`.
+//! The entry points rely on what the FMI 2.0 standard requires of the
+//! importer; each `unsafe` block names the clause it depends on:
+//!
+//! * **(C)** a non-NULL `fmi2Component` was returned by `fmi2Instantiate`
+//!   and not yet passed to `fmi2FreeInstance`, and one instance is not
+//!   called from two threads at once (sections 2.1.5 and 2.1.2: the
+//!   component is the FMU's, the environment only passes it back);
+//! * **(A)** a non-NULL array argument points to as many elements as its
+//!   length argument says (`vr`/`value` with `nvr`, `categories` with
+//!   `nCategories`, `serializedState` with `size`), valid for the call and
+//!   not aliasing the instance (sections 2.1.5, 2.1.7, 2.1.8);
+//! * **(P)** a non-NULL output pointer (`value` of `fmi2Get*Status`,
+//!   `size`, `FMUstate` of `fmi2GetFMUstate`/`fmi2DeSerializeFMUstate`/
+//!   `fmi2FreeFMUstate`) points to one writable element (2.1.8, 4.2.3);
+//! * **(S)** a non-NULL `fmi2FMUstate` — passed in, or in `*FMUstate` on
+//!   entry — was returned by this FMU's `fmi2GetFMUstate` or
+//!   `fmi2DeSerializeFMUstate` and not yet freed (2.1.8);
+//! * **(T)** a non-NULL `fmi2String` argument is NUL-terminated and valid
+//!   for the call (2.1.2), and `functions` of `fmi2Instantiate` points to an
+//!   `fmi2CallbackFunctions` (2.1.5).
+//!
+//! NULL components, arrays and pointers are detected and reported with
+//! `fmi2Error`.
+#![deny(unsafe_op_in_unsafe_fn)]
 #![allow(non_snake_case, non_upper_case_globals, clippy::missing_safety_doc)]
 
 pub mod fmi2;
@@ -27,6 +48,7 @@ use machine::{Func, State};
 use std::ffi::CStr;
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ptr::NonNull;
 
 fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = p.downcast_ref::<&str>() {
@@ -38,22 +60,50 @@ fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
-/// Runs `f` on the instance behind `c`, catching panics.
-unsafe fn with(c: fmi2Component, func: Func, f: impl FnOnce(&mut Instance) -> Res) -> fmi2Status {
-    if c.is_null() {
+/// A non-NULL `fmi2Component` the importer passed in, known to be a live
+/// [`Instance`] for the duration of one call.
+struct Component(NonNull<Instance>);
+
+impl Component {
+    /// `None` for NULL.
+    ///
+    /// # Safety
+    ///
+    /// `c` is NULL or satisfies (C) (see the crate documentation), and no
+    /// other reference to the instance exists while the `Component` lives.
+    unsafe fn new(c: fmi2Component) -> Option<Component> {
+        NonNull::new(c as *mut Instance).map(Component)
+    }
+
+    fn get(&mut self) -> &mut Instance {
+        // SAFETY: `Component::new`'s contract: the pointer is a live
+        // instance, boxed by fmi2Instantiate, and nothing else refers to it
+        // during this call; the borrow is tied to `self`.
+        unsafe { self.0.as_mut() }
+    }
+}
+
+/// The one entry wrapper: checks `func` against the state table in the
+/// instance's state (an out-of-order call returns `fmi2Error`, logs
+/// "`<function>` is not allowed in state `<state>`" and moves the instance
+/// to `error`), then runs `f`, catching panics.
+fn with(c: Option<Component>, func: Func, f: impl FnOnce(&mut Instance) -> Res) -> fmi2Status {
+    let Some(mut c) = c else {
         // No instance, so no logger to report to.
         return fmi2Error;
-    }
-    let inst = c as *mut Instance;
+    };
     let r = catch_unwind(AssertUnwindSafe(|| {
-        let i = &mut *inst;
-        let r = f(i);
+        let i = c.get();
+        let r = func
+            .check(i.state)
+            .map_err(Fault::error)
+            .and_then(|()| f(i));
         i.finish(r)
     }));
     match r {
         Ok(s) => s,
         Err(p) => {
-            let i = &mut *inst;
+            let i = c.get();
             i.state = State::Fatal;
             let msg = format!(
                 "{}: internal error (panic: {}); this instance is unusable, free it",
@@ -67,6 +117,11 @@ unsafe fn with(c: fmi2Component, func: Func, f: impl FnOnce(&mut Instance) -> Re
 }
 
 /// A slice from a C array, or a fault for NULL with `n > 0`.
+///
+/// # Safety
+///
+/// `p` is NULL or points to `n` initialised elements valid and unchanged
+/// for `'a` (clause (A)).
 unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
     if n == 0 {
         Ok(&[])
@@ -75,10 +130,19 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> Res<&'a [T]> {
             "{what} is NULL but its length is {n}"
         )))
     } else {
-        Ok(std::slice::from_raw_parts(p, n))
+        // SAFETY: `p` is non-NULL and points to `n` elements (the caller's
+        // contract); FMI arrays of `fmi2ValueReference`, `fmi2Real`, … are
+        // aligned for their C type.
+        Ok(unsafe { std::slice::from_raw_parts(p, n) })
     }
 }
 
+/// A mutable slice from a C array, or a fault for NULL with `n > 0`.
+///
+/// # Safety
+///
+/// `p` is NULL or points to `n` writable elements valid for `'a` and not
+/// aliased by anything else used during `'a` (clause (A)).
 unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Res<&'a mut [T]> {
     if n == 0 {
         Ok(&mut [])
@@ -87,20 +151,64 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> Res<&'a mut [T]> 
             "{what} is NULL but its length is {n}"
         )))
     } else {
-        Ok(std::slice::from_raw_parts_mut(p, n))
+        // SAFETY: `p` is non-NULL and points to `n` writable, unaliased
+        // elements (the caller's contract).
+        Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })
     }
 }
 
+/// The element an output pointer points to, or a fault for NULL.
+///
+/// # Safety
+///
+/// `p` is NULL or points to one writable `T`, valid and unaliased for `'a`
+/// (clause (P)).
 unsafe fn out_ptr<'a, T>(p: *mut T, what: &str) -> Res<&'a mut T> {
-    p.as_mut()
-        .ok_or_else(|| Fault::error(format!("{what} is NULL")))
+    // SAFETY: NULL gives `None`; otherwise the caller's contract.
+    unsafe { p.as_mut() }.ok_or_else(|| Fault::error(format!("{what} is NULL")))
 }
 
+/// The FMU state behind an `fmi2FMUstate`, or a fault for NULL.
+///
+/// # Safety
+///
+/// `s` is NULL or satisfies (S), and is not freed during `'a`.
+unsafe fn saved<'a>(s: fmi2FMUstate, what: &str) -> Res<&'a Saved> {
+    // SAFETY: NULL gives `None`; otherwise (S): `s` came from
+    // `Box::<Saved>::into_raw` in `put_saved` and was not freed.
+    unsafe { (s as *const Saved).as_ref() }.ok_or_else(|| Fault::error(format!("{what} is NULL")))
+}
+
+/// Stores `state` where the importer's `fmi2FMUstate` variable points:
+/// a new box when it is NULL, else over the state it holds (the standard
+/// lets the FMU reuse it).
+///
+/// # Safety
+///
+/// `*slot` is NULL or satisfies (S).
+unsafe fn put_saved(slot: &mut fmi2FMUstate, state: Saved) {
+    if slot.is_null() {
+        *slot = Box::into_raw(Box::new(state)) as fmi2FMUstate;
+    } else {
+        // SAFETY: (S): a live `Saved` boxed by this FMU, not borrowed
+        // elsewhere during the call; the old value is dropped in place.
+        unsafe { *(*slot as *mut Saved) = state };
+    }
+}
+
+/// The text of a C string: `None` for NULL or text that is not UTF-8.
+///
+/// # Safety
+///
+/// `p` is NULL or a NUL-terminated string valid and unchanged for `'a`
+/// (clause (T)).
 unsafe fn c_str<'a>(p: fmi2String) -> Option<&'a str> {
     if p.is_null() {
         None
     } else {
-        CStr::from_ptr(p).to_str().ok()
+        // SAFETY: non-NULL, NUL-terminated and valid for `'a` (the
+        // caller's contract).
+        unsafe { CStr::from_ptr(p) }.to_str().ok()
     }
 }
 
@@ -123,11 +231,16 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     nCategories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::SetDebugLogging, |i| {
-        let cats = slice(categories, nCategories, "categories")?;
+        // SAFETY: (A): `categories` has `nCategories` strings.
+        let cats = unsafe { slice(categories, nCategories, "categories") }?;
         let mut names = Vec::with_capacity(cats.len());
         for &p in cats {
-            names.push(c_str(p).ok_or_else(|| {
+            // SAFETY: (T): each category is a C string valid for the call.
+            let name = unsafe { c_str(p) };
+            names.push(name.ok_or_else(|| {
                 Fault::error("fmi2SetDebugLogging: a category is NULL or not UTF-8")
             })?);
         }
@@ -145,16 +258,25 @@ pub unsafe extern "C" fn fmi2Instantiate(
     _visible: fmi2Boolean,
     loggingOn: fmi2Boolean,
 ) -> fmi2Component {
-    let Some(cb) = functions.as_ref() else {
+    // SAFETY: (T): `functions` is NULL or points to the importer's
+    // callbacks, valid for the call (the FMU copies what it keeps).
+    let Some(cb) = (unsafe { functions.as_ref() }) else {
         return std::ptr::null_mut();
     };
     let logger = Logger {
         logger: cb.logger,
         env: cb.componentEnvironment,
     };
+    // SAFETY: (T) for the three string arguments.
+    let (name, guid, loc) = unsafe {
+        (
+            c_str(instanceName),
+            c_str(fmuGUID),
+            c_str(fmuResourceLocation),
+        )
+    };
     let r = catch_unwind(AssertUnwindSafe(|| {
-        let name = c_str(instanceName).unwrap_or("");
-        let cname = std::ffi::CString::new(name).unwrap_or_default();
+        let cname = std::ffi::CString::new(name.unwrap_or("")).unwrap_or_default();
         let fail = |msg: String| {
             logger.log(&cname, fmi2Error, c"logStatusError", &msg);
             std::ptr::null_mut()
@@ -167,12 +289,13 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 "fmi2Instantiate: this FMU supports co-simulation only (fmuType = fmi2CoSimulation = 1), found fmuType = {fmuType}"
             ));
         }
-        let Some(guid) = c_str(fmuGUID) else {
+        let Some(guid) = guid else {
             return fail("fmi2Instantiate: fmuGUID is NULL or not UTF-8".into());
         };
-        let Some(loc) = c_str(fmuResourceLocation) else {
+        let Some(loc) = loc else {
             return fail("fmi2Instantiate: fmuResourceLocation is NULL or not UTF-8".into());
         };
+        let name = name.unwrap_or("");
         match Instance::new(name, guid, loc, logger, loggingOn != fmi2False) {
             Ok(inst) => {
                 if inst.log_all() {
@@ -202,7 +325,9 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     if c.is_null() {
         return;
     }
-    let b = Box::from_raw(c as *mut Instance);
+    // SAFETY: (C): `c` is the box fmi2Instantiate leaked and is not used
+    // again by the importer after this call.
+    let b = unsafe { Box::from_raw(c as *mut Instance) };
     let _ = catch_unwind(AssertUnwindSafe(move || drop(b)));
 }
 
@@ -215,6 +340,8 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     stopTimeDefined: fmi2Boolean,
     stopTime: fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::SetupExperiment, |i| {
         i.setup_experiment(
             startTime,
@@ -226,6 +353,8 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::EnterInitializationMode, |i| {
         i.enter_initialization_mode()
     })
@@ -233,6 +362,8 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2St
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::ExitInitializationMode, |i| {
         i.exit_initialization_mode()
     })
@@ -240,11 +371,15 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Sta
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::Terminate, |i| i.terminate())
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::Reset, |i| i.reset())
 }
 
@@ -257,9 +392,13 @@ pub unsafe extern "C" fn fmi2GetReal(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::Get, |i| {
-        let vrs = slice(vr, nvr, "fmi2GetReal: vr")?;
-        let out = slice_mut(value, nvr, "fmi2GetReal: value")?;
+        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+        let vrs = unsafe { slice(vr, nvr, "fmi2GetReal: vr") }?;
+        // SAFETY: as above; `value` is the importer's output array.
+        let out = unsafe { slice_mut(value, nvr, "fmi2GetReal: value") }?;
         i.get_real(vrs, out)
     })
 }
@@ -271,10 +410,14 @@ pub unsafe extern "C" fn fmi2GetInteger(
     nvr: usize,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::Get, |i| {
-        let vrs = slice(vr, nvr, "fmi2GetInteger: vr")?;
-        slice_mut(value, nvr, "fmi2GetInteger: value")?;
-        i.no_variables_of_type("Integer", vrs, false)
+        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+        let vrs = unsafe { slice(vr, nvr, "fmi2GetInteger: vr") }?;
+        // SAFETY: as above (only checked: nothing is written).
+        unsafe { slice_mut(value, nvr, "fmi2GetInteger: value") }?;
+        i.no_variables_of_type("Integer", vrs)
     })
 }
 
@@ -285,10 +428,14 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     nvr: usize,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::Get, |i| {
-        let vrs = slice(vr, nvr, "fmi2GetBoolean: vr")?;
-        slice_mut(value, nvr, "fmi2GetBoolean: value")?;
-        i.no_variables_of_type("Boolean", vrs, false)
+        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+        let vrs = unsafe { slice(vr, nvr, "fmi2GetBoolean: vr") }?;
+        // SAFETY: as above (only checked: nothing is written).
+        unsafe { slice_mut(value, nvr, "fmi2GetBoolean: value") }?;
+        i.no_variables_of_type("Boolean", vrs)
     })
 }
 
@@ -299,9 +446,13 @@ pub unsafe extern "C" fn fmi2GetString(
     nvr: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::Get, |i| {
-        let vrs = slice(vr, nvr, "fmi2GetString: vr")?;
-        let out = slice_mut(value, nvr, "fmi2GetString: value")?;
+        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+        let vrs = unsafe { slice(vr, nvr, "fmi2GetString: vr") }?;
+        // SAFETY: as above; `value` is the importer's output array.
+        let out = unsafe { slice_mut(value, nvr, "fmi2GetString: value") }?;
         i.get_string(vrs, out)
     })
 }
@@ -313,9 +464,13 @@ pub unsafe extern "C" fn fmi2SetReal(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::Set, |i| {
-        let vrs = slice(vr, nvr, "fmi2SetReal: vr")?;
-        let vals = slice(value, nvr, "fmi2SetReal: value")?;
+        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+        let vrs = unsafe { slice(vr, nvr, "fmi2SetReal: vr") }?;
+        // SAFETY: as above.
+        let vals = unsafe { slice(value, nvr, "fmi2SetReal: value") }?;
         i.set_real(vrs, vals)
     })
 }
@@ -327,10 +482,14 @@ pub unsafe extern "C" fn fmi2SetInteger(
     nvr: usize,
     value: *const fmi2Integer,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::Set, |i| {
-        let vrs = slice(vr, nvr, "fmi2SetInteger: vr")?;
-        slice(value, nvr, "fmi2SetInteger: value")?;
-        i.no_variables_of_type("Integer", vrs, true)
+        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+        let vrs = unsafe { slice(vr, nvr, "fmi2SetInteger: vr") }?;
+        // SAFETY: as above (only checked: nothing is read).
+        unsafe { slice(value, nvr, "fmi2SetInteger: value") }?;
+        i.no_variables_of_type("Integer", vrs)
     })
 }
 
@@ -341,10 +500,14 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::Set, |i| {
-        let vrs = slice(vr, nvr, "fmi2SetBoolean: vr")?;
-        slice(value, nvr, "fmi2SetBoolean: value")?;
-        i.no_variables_of_type("Boolean", vrs, true)
+        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+        let vrs = unsafe { slice(vr, nvr, "fmi2SetBoolean: vr") }?;
+        // SAFETY: as above (only checked: nothing is read).
+        unsafe { slice(value, nvr, "fmi2SetBoolean: value") }?;
+        i.no_variables_of_type("Boolean", vrs)
     })
 }
 
@@ -355,9 +518,13 @@ pub unsafe extern "C" fn fmi2SetString(
     nvr: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::Set, |i| {
-        let vrs = slice(vr, nvr, "fmi2SetString: vr")?;
-        slice(value, nvr, "fmi2SetString: value")?;
+        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+        let vrs = unsafe { slice(vr, nvr, "fmi2SetString: vr") }?;
+        // SAFETY: as above (only checked: the strings are not read).
+        unsafe { slice(value, nvr, "fmi2SetString: value") }?;
         i.set_string(vrs)
     })
 }
@@ -369,25 +536,25 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::GetFMUstate, |i| {
-        let slot = out_ptr(FMUstate, "fmi2GetFMUstate: FMUstate")?;
-        let saved = i.save()?;
-        if slot.is_null() {
-            *slot = Box::into_raw(Box::new(saved)) as fmi2FMUstate;
-        } else {
-            // Overwrite the state the importer passed back.
-            *(*slot as *mut Saved) = saved;
-        }
+        // SAFETY: (P): `FMUstate` points to the importer's variable.
+        let slot = unsafe { out_ptr(FMUstate, "fmi2GetFMUstate: FMUstate") }?;
+        let state = i.save()?;
+        // SAFETY: (S) for the state `*slot` holds on entry.
+        unsafe { put_saved(slot, state) };
         Ok(())
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::SetFMUstate, |i| {
-        let s = (FMUstate as *const Saved)
-            .as_ref()
-            .ok_or_else(|| Fault::error("fmi2SetFMUstate: FMUstate is NULL"))?;
+        // SAFETY: (S) for `FMUstate`.
+        let s = unsafe { saved(FMUstate, "fmi2SetFMUstate: FMUstate") }?;
         i.restore(s)
     })
 }
@@ -397,11 +564,15 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    with(c, Func::FreeFMUstate, |i| {
-        i.check(Func::FreeFMUstate)?;
-        let slot = out_ptr(FMUstate, "fmi2FreeFMUstate: FMUstate")?;
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
+    with(c, Func::FreeFMUstate, |_| {
+        // SAFETY: (P): `FMUstate` points to the importer's variable.
+        let slot = unsafe { out_ptr(FMUstate, "fmi2FreeFMUstate: FMUstate") }?;
         if !slot.is_null() {
-            drop(Box::from_raw(*slot as *mut Saved));
+            // SAFETY: (S): `*slot` was boxed by `put_saved` and is freed once:
+            // the variable is set to NULL after.
+            drop(unsafe { Box::from_raw(*slot as *mut Saved) });
             *slot = std::ptr::null_mut();
         }
         Ok(())
@@ -414,12 +585,14 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    with(c, Func::SerializedFMUstateSize, |i| {
-        i.check(Func::SerializedFMUstateSize)?;
-        let s = (FMUstate as *const Saved)
-            .as_ref()
-            .ok_or_else(|| Fault::error("fmi2SerializedFMUstateSize: FMUstate is NULL"))?;
-        *out_ptr(size, "fmi2SerializedFMUstateSize: size")? = s.to_bytes().len();
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
+    with(c, Func::SerializedFMUstateSize, |_| {
+        // SAFETY: (S) for `FMUstate`.
+        let s = unsafe { saved(FMUstate, "fmi2SerializedFMUstateSize: FMUstate") }?;
+        // SAFETY: (P): `size` points to the importer's variable.
+        let out = unsafe { out_ptr(size, "fmi2SerializedFMUstateSize: size") }?;
+        *out = s.to_bytes().len();
         Ok(())
     })
 }
@@ -431,11 +604,11 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    with(c, Func::SerializeFMUstate, |i| {
-        i.check(Func::SerializeFMUstate)?;
-        let s = (FMUstate as *const Saved)
-            .as_ref()
-            .ok_or_else(|| Fault::error("fmi2SerializeFMUstate: FMUstate is NULL"))?;
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
+    with(c, Func::SerializeFMUstate, |_| {
+        // SAFETY: (S) for `FMUstate`.
+        let s = unsafe { saved(FMUstate, "fmi2SerializeFMUstate: FMUstate") }?;
         let bytes = s.to_bytes();
         if size != bytes.len() {
             return Err(Fault::error(format!(
@@ -443,7 +616,9 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
                 bytes.len()
             )));
         }
-        let out = slice_mut(serializedState as *mut u8, size, "serializedState")?;
+        // SAFETY: (A): `serializedState` has `size` bytes (`fmi2Byte` is
+        // `c_char`, the layout of `u8`).
+        let out = unsafe { slice_mut(serializedState as *mut u8, size, "serializedState") }?;
         out.copy_from_slice(&bytes);
         Ok(())
     })
@@ -456,15 +631,17 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::DeSerializeFMUstate, |i| {
-        let bytes = slice(serializedState as *const u8, size, "serializedState")?;
-        let slot = out_ptr(FMUstate, "fmi2DeSerializeFMUstate: FMUstate")?;
-        let saved = i.deserialize(bytes)?;
-        if slot.is_null() {
-            *slot = Box::into_raw(Box::new(saved)) as fmi2FMUstate;
-        } else {
-            *(*slot as *mut Saved) = saved;
-        }
+        // SAFETY: (A): `serializedState` has `size` bytes (`fmi2Byte` is
+        // `c_char`, the layout of `u8`).
+        let bytes = unsafe { slice(serializedState as *const u8, size, "serializedState") }?;
+        // SAFETY: (P): `FMUstate` points to the importer's variable.
+        let slot = unsafe { out_ptr(FMUstate, "fmi2DeSerializeFMUstate: FMUstate") }?;
+        let state = i.deserialize(bytes)?;
+        // SAFETY: (S) for the state `*slot` holds on entry.
+        unsafe { put_saved(slot, state) };
         Ok(())
     })
 }
@@ -481,8 +658,10 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     _dvKnown: *const fmi2Real,
     _dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
-    with(c, Func::GetDirectionalDerivative, |i| {
-        i.unsupported(
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
+    with(c, Func::GetDirectionalDerivative, |_| {
+        unsupported(
             Func::GetDirectionalDerivative,
             "not provided (providesDirectionalDerivative=\"false\")",
         )
@@ -497,8 +676,10 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     _order: *const fmi2Integer,
     _value: *const fmi2Real,
 ) -> fmi2Status {
-    with(c, Func::SetRealInputDerivatives, |i| {
-        i.unsupported(
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
+    with(c, Func::SetRealInputDerivatives, |_| {
+        unsupported(
             Func::SetRealInputDerivatives,
             "inputs are held constant over a step (canInterpolateInputs=\"false\")",
         )
@@ -513,8 +694,10 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     _order: *const fmi2Integer,
     _value: *mut fmi2Real,
 ) -> fmi2Status {
-    with(c, Func::GetRealOutputDerivatives, |i| {
-        i.unsupported(
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
+    with(c, Func::GetRealOutputDerivatives, |_| {
+        unsupported(
             Func::GetRealOutputDerivatives,
             "output derivatives are not provided (maxOutputDerivativeOrder=\"0\")",
         )
@@ -530,17 +713,25 @@ pub unsafe extern "C" fn fmi2DoStep(
     communicationStepSize: fmi2Real,
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::DoStep, |i| {
         i.do_step(currentCommunicationPoint, communicationStepSize)
     })
 }
 
+/// Never reached past the state table (`CancelStep` is allowed in no
+/// state this FMU enters); kept for the importer's symbol lookup.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-    with(c, Func::CancelStep, |i| {
-        i.check(Func::CancelStep)?;
-        Ok(())
-    })
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
+    with(c, Func::CancelStep, |_| Ok(()))
+}
+
+/// For the optional functions this FMU does not provide.
+fn unsupported(f: Func, why: &str) -> Res {
+    Err(Fault::error(format!("{}: {why}", f.name())))
 }
 
 fn status_unavailable(kind: fmi2StatusKind, what: &str) -> Res {
@@ -562,9 +753,11 @@ pub unsafe extern "C" fn fmi2GetStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
-    with(c, Func::GetStatus, |i| {
-        i.check(Func::GetStatus)?;
-        out_ptr(value, "fmi2GetStatus: value")?;
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
+    with(c, Func::GetStatus, |_| {
+        // SAFETY: (P): `value` points to the importer's variable.
+        unsafe { out_ptr(value, "fmi2GetStatus: value") }?;
         status_unavailable(s, "fmi2GetStatus")
     })
 }
@@ -575,13 +768,15 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
     with(c, Func::GetStatus, |i| {
-        let out = out_ptr(value, "fmi2GetRealStatus: value")?;
+        // SAFETY: (P): `value` points to the importer's variable.
+        let out = unsafe { out_ptr(value, "fmi2GetRealStatus: value") }?;
         if s == fmi2LastSuccessfulTime {
-            *out = i.last_successful_time()?;
+            *out = i.last_successful_time();
             Ok(())
         } else {
-            i.check(Func::GetStatus)?;
             status_unavailable(s, "fmi2GetRealStatus")
         }
     })
@@ -593,9 +788,11 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    with(c, Func::GetStatus, |i| {
-        i.check(Func::GetStatus)?;
-        out_ptr(value, "fmi2GetIntegerStatus: value")?;
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
+    with(c, Func::GetStatus, |_| {
+        // SAFETY: (P): `value` points to the importer's variable.
+        unsafe { out_ptr(value, "fmi2GetIntegerStatus: value") }?;
         status_unavailable(s, "fmi2GetIntegerStatus")
     })
 }
@@ -606,9 +803,11 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    with(c, Func::GetStatus, |i| {
-        i.check(Func::GetStatus)?;
-        let out = out_ptr(value, "fmi2GetBooleanStatus: value")?;
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
+    with(c, Func::GetStatus, |_| {
+        // SAFETY: (P): `value` points to the importer's variable.
+        let out = unsafe { out_ptr(value, "fmi2GetBooleanStatus: value") }?;
         if s == fmi2Terminated {
             // The slave never asks to end the simulation.
             *out = fmi2False;
@@ -625,9 +824,11 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     s: fmi2StatusKind,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    with(c, Func::GetStatus, |i| {
-        i.check(Func::GetStatus)?;
-        out_ptr(value, "fmi2GetStringStatus: value")?;
+    // SAFETY: (C) for `c`.
+    let c = unsafe { Component::new(c) };
+    with(c, Func::GetStatus, |_| {
+        // SAFETY: (P): `value` points to the importer's variable.
+        unsafe { out_ptr(value, "fmi2GetStringStatus: value") }?;
         status_unavailable(s, "fmi2GetStringStatus")
     })
 }
@@ -635,25 +836,67 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use machine::COLUMNS;
     use std::sync::Mutex;
 
-    static LOG: Mutex<Vec<(fmi2Status, String)>> = Mutex::new(Vec::new());
+    /// Status and message of each logger call, one per test.
+    type Log = Mutex<Vec<(fmi2Status, String)>>;
 
-    /// A logger that records status and message. On x86_64 SysV a variadic
+    /// A logger that records status and message in the [`Log`] its
+    /// environment points to. On x86_64 SysV a variadic
     /// call passes the first variadic pointer in the next integer register,
     /// so a six-argument function receives the `"%s"` argument as `msg` (as
     /// in `fmu/tests/common`).
     unsafe extern "C" fn record(
-        _env: fmi2ComponentEnvironment,
+        env: fmi2ComponentEnvironment,
         _name: fmi2String,
         status: fmi2Status,
         _category: fmi2String,
         _format: fmi2String,
         msg: *const c_char,
     ) {
-        LOG.lock()
+        // SAFETY: the FMU passes a NUL-terminated message living across
+        // the call (`Logger::log`).
+        let msg = unsafe { CStr::from_ptr(msg) };
+        // SAFETY: `env` is the `Log` of `recorded_instance`, which outlives
+        // the instance.
+        let log = unsafe { &*(env as *const Log) };
+        log.lock()
             .unwrap()
-            .push((status, CStr::from_ptr(msg).to_string_lossy().into_owned()));
+            .push((status, msg.to_string_lossy().into_owned()));
+    }
+
+    /// An instance of the built-in example whose logger is [`record`],
+    /// into `log` (which must outlive it).
+    fn recorded_instance(name: &str, log: &Log) -> fmi2Component {
+        let model = gyroflex::examples::builtin().unwrap();
+        // SAFETY: `record` has the variadic logger's first six parameters,
+        // which the x86_64 SysV ABI passes the same way (see `record`); a
+        // function pointer and `Option` of one have the same layout.
+        let logger =
+            unsafe { std::mem::transmute::<*const (), fmi2CallbackLogger>(record as *const ()) };
+        let logger = Logger {
+            logger,
+            env: log as *const Log as fmi2ComponentEnvironment,
+        };
+        let inst = Instance::from_model(name, "guid".into(), model, logger, true);
+        Box::into_raw(Box::new(inst)) as fmi2Component
+    }
+
+    fn component(c: fmi2Component) -> Option<Component> {
+        // SAFETY: `c` comes from `recorded_instance` and is not freed yet;
+        // the tests use one `Component` at a time.
+        unsafe { Component::new(c) }
+    }
+
+    fn instance<'a>(c: fmi2Component) -> &'a mut Instance {
+        // SAFETY: as for `component`, and no `Component` is alive.
+        unsafe { &mut *(c as *mut Instance) }
+    }
+
+    fn free(c: fmi2Component) {
+        // SAFETY: boxed by `recorded_instance`, freed once.
+        drop(unsafe { Box::from_raw(c as *mut Instance) });
     }
 
     /// A panic inside an entry point is caught: the call returns
@@ -662,57 +905,95 @@ mod tests {
     /// error instead of undefined behaviour.
     #[test]
     fn a_panic_becomes_fmi2fatal_with_a_log_line_and_poisons_the_instance() {
-        let model = gyroflex::examples::builtin().unwrap();
-        type Six = unsafe extern "C" fn(
-            fmi2ComponentEnvironment,
-            fmi2String,
-            fmi2Status,
-            fmi2String,
-            fmi2String,
-            *const c_char,
+        let log = Log::default();
+        let c = recorded_instance("panicky", &log);
+        // fmi2DoStep passes the state table in stepComplete.
+        let i = instance(c);
+        i.enter_initialization_mode().unwrap();
+        i.exit_initialization_mode().unwrap();
+        i.state = State::StepComplete;
+        let prev = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let s = with(component(c), Func::DoStep, |_| panic!("injected failure"));
+        std::panic::set_hook(prev);
+        assert_eq!(s, fmi2Fatal);
+        let log = log.lock().unwrap().clone();
+        assert!(
+            log.iter().any(|(st, m)| *st == fmi2Fatal
+                && m.contains("injected failure")
+                && m.contains("fmi2DoStep")),
+            "{log:?}"
         );
-        let logger = Logger {
-            // SAFETY: see `record`.
-            logger: Some(unsafe {
-                std::mem::transmute::<
-                    Six,
-                    unsafe extern "C" fn(
-                        fmi2ComponentEnvironment,
-                        fmi2String,
-                        fmi2Status,
-                        fmi2String,
-                        fmi2String,
-                        ...
-                    ),
-                >(record)
-            }),
-            env: std::ptr::null_mut(),
-        };
-        let inst = Box::new(Instance::from_model(
-            "panicky",
-            "guid".into(),
-            model,
-            logger,
-            true,
-        ));
-        let c = Box::into_raw(inst) as fmi2Component;
-        unsafe {
-            let prev = std::panic::take_hook();
-            std::panic::set_hook(Box::new(|_| {}));
-            let s = with(c, Func::DoStep, |_| panic!("injected failure"));
-            std::panic::set_hook(prev);
-            assert_eq!(s, fmi2Fatal);
-            let log = LOG.lock().unwrap().clone();
-            assert!(
-                log.iter().any(|(st, m)| *st == fmi2Fatal
-                    && m.contains("injected failure")
-                    && m.contains("fmi2DoStep")),
-                "{log:?}"
-            );
-            assert_eq!((*(c as *mut Instance)).state, State::Fatal);
-            let s = with(c, Func::Terminate, |i| i.terminate());
-            assert_ne!(s, fmi2OK);
-            drop(Box::from_raw(c as *mut Instance));
+        assert_eq!(instance(c).state, State::Fatal);
+        let s = with(component(c), Func::Terminate, |i| i.terminate());
+        assert_ne!(s, fmi2OK);
+        free(c);
+    }
+
+    /// The wrapper is the state check: in every state of the table, a
+    /// function it does not allow returns `fmi2Error` without running,
+    /// logs "`<function>` is not allowed in state `<state>`" and moves the
+    /// instance to `error` (`fatal` stays `fatal`); an allowed one runs.
+    #[test]
+    fn with_runs_a_function_only_where_the_state_table_allows_it() {
+        let log = Log::default();
+        let c = recorded_instance("table", &log);
+        for (f, _) in machine::TABLE {
+            for (col, s) in COLUMNS.into_iter().enumerate() {
+                instance(c).state = s;
+                log.lock().unwrap().clear();
+                let mut ran = false;
+                let status = with(component(c), f, |_| {
+                    ran = true;
+                    Ok(())
+                });
+                let allowed = f.row()[col];
+                assert_eq!(ran, allowed, "{f:?} in {s:?}");
+                let log = log.lock().unwrap().clone();
+                if allowed {
+                    assert_eq!(status, fmi2OK, "{f:?} in {s:?}");
+                    assert_eq!(instance(c).state, s);
+                } else {
+                    assert_eq!(status, fmi2Error, "{f:?} in {s:?}");
+                    let want = format!("{} is not allowed in state {}", f.name(), s.name());
+                    assert!(
+                        log.iter().any(|(st, m)| *st == fmi2Error && *m == want),
+                        "{want}: {log:?}"
+                    );
+                    let after = if s == State::Fatal {
+                        State::Fatal
+                    } else {
+                        State::Error
+                    };
+                    assert_eq!(instance(c).state, after, "{f:?} in {s:?}");
+                }
+            }
         }
+        free(c);
+    }
+
+    /// Two entry points called out of order, through the C interface.
+    #[test]
+    fn entry_points_called_out_of_order_return_fmi2error() {
+        let log = Log::default();
+        let c = recorded_instance("order", &log);
+        let mut value = 0.0;
+        let vr = 0;
+        // SAFETY: `c` is live; `vr` and `value` are one element each.
+        let s = unsafe { fmi2GetReal(c, &vr, 1, &mut value) };
+        assert_eq!(s, fmi2Error);
+        assert_eq!(instance(c).state, State::Error);
+        // SAFETY: `c` is live.
+        assert_eq!(unsafe { fmi2Reset(c) }, fmi2OK);
+        // SAFETY: `c` is live.
+        assert_eq!(unsafe { fmi2ExitInitializationMode(c) }, fmi2Error);
+        let log = log.lock().unwrap().clone();
+        assert!(
+            log.iter().any(
+                |(_, m)| m == "fmi2ExitInitializationMode is not allowed in state instantiated"
+            ),
+            "{log:?}"
+        );
+        free(c);
     }
 }

@@ -1,6 +1,8 @@
-//! The FMI 2.0 co-simulation state machine, after Reference-FMUs'
-//! `fmi2Functions.c`: one set of allowed states per entry point, checked on
-//! entry. There is no asynchronous step, so no `stepPending`/`stepCanceled`.
+//! The FMI 2.0 co-simulation state machine: one table (function × state,
+//! [`TABLE`]) from the standard's state figure (section 4.2.4), checked
+//! in one place, the entry wrapper `with` of `lib.rs`, before the function
+//! runs. There is no asynchronous step, so no `stepInProgress` /
+//! `stepCanceled`.
 
 /// A state of an instance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,15 +60,6 @@ impl Mask {
     }
 }
 
-const I: u8 = State::Instantiated as u8;
-const INIT: u8 = State::InitializationMode as u8;
-const SC: u8 = State::StepComplete as u8;
-const SF: u8 = State::StepFailed as u8;
-const T: u8 = State::Terminated as u8;
-const E: u8 = State::Error as u8;
-const F: u8 = State::Fatal as u8;
-const NOT_FATAL: u8 = I | INIT | SC | SF | T | E;
-
 /// The entry points that take an instance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Func {
@@ -93,33 +86,89 @@ pub enum Func {
     GetStatus,
 }
 
+/// The columns of [`TABLE`], in the order of the state figure of the
+/// FMI 2.0 standard (co-simulation, section 4.2.4). `stepInProgress` and
+/// `stepCanceled` are left out: this FMU has no asynchronous step, so it
+/// never enters them.
+pub const COLUMNS: [State; 7] = [
+    State::Instantiated,
+    State::InitializationMode,
+    State::StepComplete,
+    State::StepFailed,
+    State::Terminated,
+    State::Error,
+    State::Fatal,
+];
+
+/// The state table: for each function, whether it may be called in each
+/// state of [`COLUMNS`]. The `fatal` column is this FMU's: after a caught
+/// panic only `fmi2FreeInstance` is accepted.
+#[rustfmt::skip]
+pub const TABLE: [(Func, [bool; 7]); 21] = {
+    use Func::*;
+    const X: bool = true;
+    const O: bool = false;
+    [
+        //                          inst  init  sc   sf   term err  fatal
+        (SetDebugLogging,          [X,   X,   X,   X,   X,   X,   O]),
+        (SetupExperiment,          [X,   O,   O,   O,   O,   O,   O]),
+        (EnterInitializationMode,  [X,   O,   O,   O,   O,   O,   O]),
+        (ExitInitializationMode,   [O,   X,   O,   O,   O,   O,   O]),
+        (Terminate,                [O,   O,   X,   X,   O,   O,   O]),
+        (Reset,                    [X,   X,   X,   X,   X,   X,   O]),
+        (FreeInstance,             [X,   X,   X,   X,   X,   X,   X]),
+        (Get,                      [O,   X,   X,   X,   X,   X,   O]),
+        (Set,                      [X,   X,   X,   O,   O,   O,   O]),
+        (GetFMUstate,              [X,   X,   X,   X,   X,   O,   O]),
+        (SetFMUstate,              [X,   X,   X,   X,   X,   X,   O]),
+        (FreeFMUstate,             [X,   X,   X,   X,   X,   X,   O]),
+        (SerializedFMUstateSize,   [X,   X,   X,   X,   X,   X,   O]),
+        (SerializeFMUstate,        [X,   X,   X,   X,   X,   X,   O]),
+        (DeSerializeFMUstate,      [X,   X,   X,   X,   X,   X,   O]),
+        (GetDirectionalDerivative, [O,   X,   X,   X,   X,   O,   O]),
+        (SetRealInputDerivatives,  [X,   X,   X,   O,   O,   O,   O]),
+        (GetRealOutputDerivatives, [O,   O,   X,   X,   X,   O,   O]),
+        (DoStep,                   [O,   O,   X,   O,   O,   O,   O]),
+        // Only in stepInProgress (an asynchronous step), never entered.
+        (CancelStep,               [O,   O,   O,   O,   O,   O,   O]),
+        (GetStatus,                [O,   O,   X,   X,   X,   O,   O]),
+    ]
+};
+
 impl Func {
+    /// The function's row of [`TABLE`] (a function missing from it would
+    /// be allowed nowhere; a test checks that every one is there).
+    pub fn row(self) -> [bool; 7] {
+        TABLE
+            .iter()
+            .find(|(f, _)| *f == self)
+            .map_or([false; 7], |&(_, r)| r)
+    }
+
     /// The states in which the function may be called.
     pub fn allowed(self) -> Mask {
-        use Func::*;
-        Mask(match self {
-            SetDebugLogging => NOT_FATAL,
-            SetupExperiment => I,
-            EnterInitializationMode => I,
-            ExitInitializationMode => INIT,
-            Terminate => SC | SF,
-            Reset => NOT_FATAL,
-            FreeInstance => NOT_FATAL | F,
-            Get => INIT | SC | SF | T | E,
-            Set => I | INIT | SC,
-            GetFMUstate => I | INIT | SC | SF | T,
-            SetFMUstate => I | INIT | SC | SF | T | E,
-            FreeFMUstate | SerializedFMUstateSize | SerializeFMUstate | DeSerializeFMUstate => {
-                NOT_FATAL
-            }
-            GetDirectionalDerivative => INIT | SC | SF | T,
-            SetRealInputDerivatives => I | INIT | SC,
-            GetRealOutputDerivatives => SC | SF | T,
-            DoStep => SC,
-            // Only while an asynchronous step is pending, which never happens.
-            CancelStep => 0,
-            GetStatus => SC | SF | T,
-        })
+        let row = self.row();
+        Mask(
+            COLUMNS
+                .iter()
+                .zip(row)
+                .filter(|&(_, ok)| ok)
+                .fold(0, |m, (s, _)| m | *s as u8),
+        )
+    }
+
+    /// The state machine's verdict on calling the function in state `s`:
+    /// the message to log when it is out of order.
+    pub fn check(self, s: State) -> Result<(), String> {
+        if self.allowed().contains(s) {
+            Ok(())
+        } else {
+            Err(format!(
+                "{} is not allowed in state {}",
+                self.name(),
+                s.name()
+            ))
+        }
     }
 
     pub fn name(self) -> &'static str {
@@ -171,5 +220,55 @@ mod tests {
         assert!(Func::DoStep.allowed().contains(State::StepComplete));
         assert!(!Func::Reset.allowed().contains(State::Fatal));
         assert!(!Func::Set.allowed().contains(State::Terminated));
+    }
+
+    /// The table gives the same sets of states as the bit masks it
+    /// replaced (written out here, one per function).
+    #[test]
+    fn the_table_keeps_the_former_masks() {
+        use Func::*;
+        let (i, init, sc, sf, t, e, f) = (1, 2, 4, 8, 16, 32, 64);
+        let not_fatal = i | init | sc | sf | t | e;
+        let expected = [
+            (SetDebugLogging, not_fatal),
+            (SetupExperiment, i),
+            (EnterInitializationMode, i),
+            (ExitInitializationMode, init),
+            (Terminate, sc | sf),
+            (Reset, not_fatal),
+            (FreeInstance, not_fatal | f),
+            (Get, init | sc | sf | t | e),
+            (Set, i | init | sc),
+            (GetFMUstate, i | init | sc | sf | t),
+            (SetFMUstate, i | init | sc | sf | t | e),
+            (FreeFMUstate, not_fatal),
+            (SerializedFMUstateSize, not_fatal),
+            (SerializeFMUstate, not_fatal),
+            (DeSerializeFMUstate, not_fatal),
+            (GetDirectionalDerivative, init | sc | sf | t),
+            (SetRealInputDerivatives, i | init | sc),
+            (GetRealOutputDerivatives, sc | sf | t),
+            (DoStep, sc),
+            (CancelStep, 0),
+            (GetStatus, sc | sf | t),
+        ];
+        assert_eq!(expected.len(), TABLE.len());
+        for ((g, mask), (h, _)) in expected.into_iter().zip(TABLE) {
+            assert_eq!(g, h);
+            assert_eq!(g.allowed(), Mask(mask), "{g:?}");
+        }
+    }
+
+    #[test]
+    fn check_names_the_function_and_the_state() {
+        assert_eq!(Func::DoStep.check(State::StepComplete), Ok(()));
+        assert_eq!(
+            Func::DoStep.check(State::Instantiated),
+            Err("fmi2DoStep is not allowed in state instantiated".into())
+        );
+        assert_eq!(
+            Func::Set.check(State::Error),
+            Err("fmi2Set* is not allowed in state error".into())
+        );
     }
 }
