@@ -14,6 +14,7 @@ pub mod csv;
 pub mod dynamics;
 pub mod examples;
 pub mod flex;
+pub mod fmi_meta;
 pub mod hinge;
 pub mod integrate;
 pub mod math;
