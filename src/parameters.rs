@@ -396,7 +396,7 @@ pub fn parameters(spec: &ModelFile) -> Vec<Parameter> {
             );
         }
         let kind = body.joint.kind;
-        let kind_name = format!("{kind:?}").to_lowercase();
+        let kind_name = kind.name();
         let (qu, uu) = coord_units(kind);
         for (k, unit) in qu.iter().enumerate() {
             push(

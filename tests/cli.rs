@@ -1,6 +1,7 @@
 //! The command line: `check` and `simulate` on the built-in example and on
 //! files, the CSV header, and inputs from a CSV held between rows.
 
+use gyroflex::model::schema::{DeviceKind, DriveMode, Formulation, JointKind, Method, ModelFile};
 use std::process::Command;
 
 fn gyroflex() -> Command {
@@ -13,7 +14,7 @@ fn check_without_model_summarises_the_builtin_example() {
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("model: bus_4vscmg"));
-    assert!(text.contains("└── bus [Free, 6 dof]"));
+    assert!(text.contains("└── bus [free, 6 dof]"));
     assert!(text.contains("cmg4"));
 }
 
@@ -28,16 +29,99 @@ fn check_draws_the_tree_of_the_eight_body_model() {
         "{text}"
     );
     for kind in [
-        "Free",
-        "Revolute",
-        "Prismatic",
-        "Spherical",
-        "Universal",
-        "Cylindrical",
-        "Planar",
-        "Fixed",
+        "free",
+        "revolute",
+        "prismatic",
+        "spherical",
+        "universal",
+        "cylindrical",
+        "planar",
+        "fixed",
     ] {
         assert!(text.contains(kind), "{kind} missing from\n{text}");
+    }
+}
+
+/// `check` of `path`, and the model file it read.
+fn check_text(path: &std::path::Path) -> (String, ModelFile) {
+    let out = gyroflex().arg("check").arg(path).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let spec = gyroflex::model::load::read_file(path).unwrap();
+    (String::from_utf8(out.stdout).unwrap(), spec)
+}
+
+/// `check` spells every hinge kind, device kind, drive mode, method and
+/// formulation as the model file does, and prints no `Debug` text of them.
+fn assert_file_words(text: &str, spec: &ModelFile) {
+    for b in &spec.bodies {
+        let word = format!("{} [{}", b.name, b.joint.kind);
+        assert!(text.contains(&word), "{word} missing from\n{text}");
+    }
+    for d in &spec.vscmgs {
+        let word = format!(" {}, gimbal ", d.kind);
+        assert!(text.contains(&word), "{word} missing from\n{text}");
+    }
+    let word = format!(
+        "solver: {}, formulation {}",
+        spec.solver.method, spec.solver.formulation
+    );
+    assert!(text.contains(&word), "{word} missing from\n{text}");
+    let debug = JointKind::ALL
+        .iter()
+        .map(|k| format!("[{k:?}"))
+        .chain(DeviceKind::ALL.iter().map(|k| format!(" {k:?},")))
+        .chain(Method::ALL.iter().map(|m| format!("solver: {m:?}")))
+        .chain(
+            Formulation::ALL
+                .iter()
+                .map(|f| format!("formulation {f:?}")),
+        );
+    for d in debug {
+        assert!(!text.contains(&d), "Debug text {d} in\n{text}");
+    }
+}
+
+#[test]
+fn check_prints_the_model_files_words() {
+    for path in gyroflex::examples::example_model_files() {
+        let (text, spec) = check_text(&path);
+        assert_file_words(&text, &spec);
+    }
+    // Every device kind and drive mode, DOPRI5 and the global formulation,
+    // which no example model has.
+    let models = concat!(env!("CARGO_MANIFEST_DIR"), "/models");
+    let mut spec = gyroflex::model::load::read_file(
+        std::path::Path::new(models)
+            .join("bus_4vscmg.toml")
+            .as_path(),
+    )
+    .unwrap();
+    for (d, kind) in spec.vscmgs.iter_mut().zip(DeviceKind::ALL) {
+        d.kind = *kind;
+        d.drive = DriveMode::Servo;
+        // JSON has no infinity (the default limits).
+        d.servo.gimbal_torque_limit = 1.0;
+        d.servo.wheel_torque_limit = 1.0;
+    }
+    spec.solver.method = Method::Dopri5;
+    spec.solver.formulation = Formulation::Global;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("kinds.json");
+    std::fs::write(&path, serde_json::to_string(&spec).unwrap()).unwrap();
+    let (text, spec) = check_text(&path);
+    assert_file_words(&text, &spec);
+    for word in [
+        "reaction_wheel, gimbal locked, wheel servo",
+        "momentum_wheel, gimbal locked, wheel locked",
+        "sgcmg, gimbal servo, wheel locked",
+        "vscmg, gimbal servo, wheel servo",
+        "solver: dopri5, formulation global,",
+    ] {
+        assert!(text.contains(word), "{word} missing from\n{text}");
     }
 }
 

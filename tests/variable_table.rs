@@ -33,8 +33,7 @@ fn compare(name: &str, table: &VariableTable) {
         std::fs::write(&file, &got).unwrap();
         return;
     }
-    let want =
-        std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    let want = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
     for (n, (g, w)) in got.lines().zip(want.lines()).enumerate() {
         assert_eq!(g, w, "{name}: line {}", n + 1);
     }

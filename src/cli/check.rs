@@ -1,6 +1,6 @@
 //! `gyroflex check`: a summary of a model, its tree drawn as text.
 
-use crate::model::{Channel, Model};
+use crate::model::Model;
 use std::fmt::Write as _;
 
 fn draw(model: &Model, parent: Option<usize>, prefix: &str, out: &mut String) {
@@ -44,7 +44,7 @@ fn draw(model: &Model, parent: Option<usize>, prefix: &str, out: &mut String) {
         };
         let _ = writeln!(
             out,
-            "{prefix}{}{} [{:?}{at}, {} dof{flex}]{}",
+            "{prefix}{}{} [{}{at}, {} dof{flex}]{}",
             if last { "└── " } else { "├── " },
             b.name,
             b.joint.kind,
@@ -57,15 +57,6 @@ fn draw(model: &Model, parent: Option<usize>, prefix: &str, out: &mut String) {
         );
         let next = format!("{prefix}{}", if last { "    " } else { "│   " });
         draw(model, Some(j), &next, out);
-    }
-}
-
-fn channel(c: Channel) -> &'static str {
-    match c {
-        Channel::Torque => "torque",
-        Channel::Servo => "servo",
-        Channel::Prescribed => "prescribed",
-        Channel::Locked => "locked",
     }
 }
 
@@ -101,26 +92,20 @@ pub fn summary(model: &Model) -> String {
         for d in &model.devices {
             let _ = writeln!(
                 s,
-                "  {:<14} on {:<12} {:?}, gimbal {}, wheel {}, I_Ws = {} kg m^2, Omega0 = {} rad/s",
-                d.name,
-                model.bodies[d.body].name,
-                d.kind,
-                channel(d.gimbal),
-                channel(d.wheel),
-                d.i_ws,
-                d.omega0
+                "  {:<14} on {:<12} {}, gimbal {}, wheel {}, I_Ws = {} kg m^2, Omega0 = {} rad/s",
+                d.name, model.bodies[d.body].name, d.kind, d.gimbal, d.wheel, d.i_ws, d.omega0
             );
         }
     }
-    let formulation = format!("{:?}", model.solver.formulation).to_lowercase();
+    let formulation = model.solver.formulation.name();
     let formulation = match crate::simulation::formulation_for(model) {
-        Ok(used) if used == formulation => formulation,
+        Ok(used) if used == formulation => formulation.to_string(),
         Ok(used) => format!("{formulation} -> {used}"),
         Err(e) => format!("{formulation} (refused: {e})"),
     };
     let _ = writeln!(
         s,
-        "solver: {:?}, formulation {formulation}, step {} s, rtol {}, atol {}; t = {} .. {} s, output every {} s",
+        "solver: {}, formulation {formulation}, step {} s, rtol {}, atol {}; t = {} .. {} s, output every {} s",
         model.solver.method,
         model.solver.step,
         model.solver.rtol,

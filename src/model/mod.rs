@@ -7,6 +7,7 @@ pub mod flex_build;
 pub mod load;
 pub mod schema;
 pub mod sid;
+mod words;
 
 pub use build::{Body, Channel, Device, Joint, Model};
 pub use error::ModelError;

@@ -6,6 +6,45 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Declares an enum of the model file whose variants are spelt by one word
+/// each: the word is the variant's serde name, what [`name`] returns and
+/// what `Display` prints, so the file, `gyroflex check`, error messages and
+/// the FMU's descriptions cannot spell a variant two ways. `ALL` lists the
+/// variants (for tests and messages).
+///
+/// [`name`]: Method::name
+macro_rules! file_words {
+    (
+        $(#[$meta:meta])*
+        pub enum $enum:ident {
+            $( $(#[$vmeta:meta])* $variant:ident = $word:literal, )+
+        }
+    ) => {
+        $(#[$meta])*
+        pub enum $enum {
+            $( $(#[$vmeta])* #[serde(rename = $word)] $variant, )+
+        }
+
+        impl $enum {
+            /// Every variant, in declaration order.
+            pub const ALL: &'static [$enum] = &[$($enum::$variant),+];
+
+            /// The model file's word for this variant.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($enum::$variant => $word,)+
+                }
+            }
+        }
+
+        impl std::fmt::Display for $enum {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+    };
+}
+
 /// Root of a model file.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -55,29 +94,31 @@ impl Default for SimulationSpec {
     }
 }
 
-/// Integration method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Method {
-    /// Classical fixed-step Runge–Kutta of order 4.
-    Rk4,
-    /// Adaptive Dormand–Prince 5(4).
-    Dopri5,
+file_words! {
+    /// Integration method.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+    pub enum Method {
+        /// Classical fixed-step Runge–Kutta of order 4.
+        Rk4 = "rk4",
+        /// Adaptive Dormand–Prince 5(4).
+        Dopri5 = "dopri5",
+    }
 }
 
-/// Which formulation of the dynamics the integrator calls.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Formulation {
-    /// The global-matrix engine (`crate::dynamics`); handles every model.
-    Global,
-    /// The recursive O(n) articulated-body algorithm (`crate::recursive`);
-    /// rigid and flexible bodies given by particles (not SID invariants).
-    Recursive,
-    /// Recursive when it supports the model and the model has at least 16
-    /// bodies or a flexible body (the measured crossovers), else global.
-    #[default]
-    Auto,
+file_words! {
+    /// Which formulation of the dynamics the integrator calls.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+    pub enum Formulation {
+        /// The global-matrix engine (`crate::dynamics`); handles every model.
+        Global = "global",
+        /// The recursive O(n) articulated-body algorithm (`crate::recursive`);
+        /// rigid and flexible bodies given by particles (not SID invariants).
+        Recursive = "recursive",
+        /// Recursive when it supports the model and the model has at least 16
+        /// bodies or a flexible body (the measured crossovers), else global.
+        #[default]
+        Auto = "auto",
+    }
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -356,18 +397,19 @@ fn default_true() -> bool {
     true
 }
 
-/// Hinge kinds of contract §1.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum JointKind {
-    Fixed,
-    Revolute,
-    Prismatic,
-    Cylindrical,
-    Universal,
-    Planar,
-    Spherical,
-    Free,
+file_words! {
+    /// Hinge kinds of contract §1.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+    pub enum JointKind {
+        Fixed = "fixed",
+        Revolute = "revolute",
+        Prismatic = "prismatic",
+        Cylindrical = "cylindrical",
+        Universal = "universal",
+        Planar = "planar",
+        Spherical = "spherical",
+        Free = "free",
+    }
 }
 
 /// A frame fixed to a body: origin position and orientation.
@@ -441,27 +483,29 @@ pub struct JointSpec {
     pub parent_node: Option<String>,
 }
 
-/// What a device is: the general VSCMG or one of its degenerate forms.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum DeviceKind {
-    /// Gimbal and wheel both free.
-    Vscmg,
-    /// Gimbal locked at `gamma0`; wheel driven.
-    ReactionWheel,
-    /// Single-gimbal CMG: wheel held at constant speed `Omega0`.
-    Sgcmg,
-    /// Gimbal locked, wheel at constant speed.
-    MomentumWheel,
+file_words! {
+    /// What a device is: the general VSCMG or one of its degenerate forms.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+    pub enum DeviceKind {
+        /// Gimbal and wheel both free.
+        Vscmg = "vscmg",
+        /// Gimbal locked at `gamma0`; wheel driven.
+        ReactionWheel = "reaction_wheel",
+        /// Single-gimbal CMG: wheel held at constant speed `Omega0`.
+        Sgcmg = "sgcmg",
+        /// Gimbal locked, wheel at constant speed.
+        MomentumWheel = "momentum_wheel",
+    }
 }
 
-/// How the device's motors are commanded (contract §4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum DriveMode {
-    Torque,
-    Servo,
-    Prescribed,
+file_words! {
+    /// How the device's motors are commanded (contract §4).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+    pub enum DriveMode {
+        Torque = "torque",
+        Servo = "servo",
+        Prescribed = "prescribed",
+    }
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
