@@ -73,348 +73,338 @@ pub struct VariableTable {
     pub variables: Vec<Variable>,
 }
 
-fn joint_units(kind: JointKind) -> (Vec<&'static str>, Vec<&'static str>, Vec<&'static str>) {
-    // (coordinate units, speed units, actuator units)
+/// Units of a hinge's coordinates, speeds and actuators, in the order of
+/// `docs/conventions.md` §3.
+fn joint_units(kind: JointKind) -> [&'static [&'static str]; 3] {
     match kind {
-        JointKind::Fixed => (vec![], vec![], vec![]),
-        JointKind::Revolute => (vec!["rad"], vec!["rad/s"], vec!["N.m"]),
-        JointKind::Prismatic => (vec!["m"], vec!["m/s"], vec!["N"]),
-        JointKind::Cylindrical => (vec!["rad", "m"], vec!["rad/s", "m/s"], vec!["N.m", "N"]),
-        JointKind::Universal => (
-            vec!["rad", "rad"],
-            vec!["rad/s", "rad/s"],
-            vec!["N.m", "N.m"],
-        ),
-        JointKind::Planar => (
-            vec!["m", "m", "rad"],
-            vec!["m/s", "m/s", "rad/s"],
-            vec!["N", "N", "N.m"],
-        ),
-        JointKind::Spherical => (vec!["1"; 4], vec!["rad/s"; 3], vec!["N.m"; 3]),
-        JointKind::Free => (
-            vec!["m", "m", "m", "1", "1", "1", "1"],
-            vec!["m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"],
-            vec!["N", "N", "N", "N.m", "N.m", "N.m"],
-        ),
+        JointKind::Fixed => [&[], &[], &[]],
+        JointKind::Revolute => [&["rad"], &["rad/s"], &["N.m"]],
+        JointKind::Prismatic => [&["m"], &["m/s"], &["N"]],
+        JointKind::Cylindrical => [&["rad", "m"], &["rad/s", "m/s"], &["N.m", "N"]],
+        JointKind::Universal => [&["rad", "rad"], &["rad/s", "rad/s"], &["N.m", "N.m"]],
+        JointKind::Planar => [
+            &["m", "m", "rad"],
+            &["m/s", "m/s", "rad/s"],
+            &["N", "N", "N.m"],
+        ],
+        JointKind::Spherical => [&["1"; 4], &["rad/s"; 3], &["N.m"; 3]],
+        JointKind::Free => [
+            &["m", "m", "m", "1", "1", "1", "1"],
+            &["m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"],
+            &["N", "N", "N", "N.m", "N.m", "N.m"],
+        ],
+    }
+}
+
+/// How many components an entry has, and their units.
+#[derive(Clone, Copy)]
+enum Units {
+    /// `n` components of one unit (`n = 1`: a scalar).
+    Same(&'static str, usize),
+    /// One per mode of the flexible body, all of one unit.
+    PerMode(&'static str),
+    /// The hinge's coordinates, speeds or actuators (index into
+    /// [`joint_units`]).
+    Hinge(usize),
+}
+
+/// One kind of variable of one kind of object. The name and description
+/// are patterns: `{n}` is the object's name, `{node}` the sensor node's,
+/// `{kind}` the hinge kind's word, `{gimbal}`/`{wheel}` whether that motor
+/// torque is `applied` or `required`, `{i}` the component counted from 1,
+/// `{i0}` from 0, `{x}` its axis letter.
+struct Entry {
+    name: &'static str,
+    /// `(object, second index, component)`: the second index is the sensor
+    /// node of a node entry, the hinge's first speed of an actuator.
+    var: fn(usize, usize, usize) -> Var,
+    causality: Causality,
+    units: Units,
+    description: &'static str,
+}
+
+const fn entry(
+    name: &'static str,
+    var: fn(usize, usize, usize) -> Var,
+    causality: Causality,
+    units: Units,
+    description: &'static str,
+) -> Entry {
+    Entry {
+        name,
+        var,
+        causality,
+        units,
+        description,
+    }
+}
+
+use Causality::{Input, Output};
+use Units::{Hinge, PerMode, Same};
+
+const TIME: [Entry; 1] = [entry(
+    "time",
+    |_, _, _| Var::Time,
+    Causality::Independent,
+    Same("s", 1),
+    "Simulation time",
+)];
+
+/// Per body: motion of its origin and its hinge.
+#[rustfmt::skip]
+const BODY: [Entry; 6] = [
+    entry("{n}.r[{i}]", |j, _, i| Var::BodyPosition(j, i), Output, Same("m", 3),
+        "Position of the origin of {n}, inertial {x}"),
+    entry("{n}.v[{i}]", |j, _, i| Var::BodyVelocity(j, i), Output, Same("m/s", 3),
+        "Velocity of the origin of {n}, inertial {x}"),
+    entry("{n}.quat[{i}]", |j, _, i| Var::BodyQuat(j, i), Output, Same("1", 4),
+        "Attitude quaternion of {n} (scalar first, body to inertial), q{i0}"),
+    entry("{n}.omega[{i}]", |j, _, i| Var::BodyOmega(j, i), Output, Same("rad/s", 3),
+        "Angular velocity of {n}, body-frame {x}"),
+    entry("{n}.joint.q[{i}]", |j, _, k| Var::JointQ(j, k), Output, Hinge(0),
+        "Coordinate {i} of the {kind} hinge of {n}"),
+    entry("{n}.joint.u[{i}]", |j, _, k| Var::JointU(j, k), Output, Hinge(1),
+        "Speed {i} of the {kind} hinge of {n}"),
+];
+
+/// Per flexible body: its modal coordinates and rates.
+#[rustfmt::skip]
+const FLEXIBLE: [Entry; 2] = [
+    entry("{n}.eta[{i}]", |j, _, m| Var::ModalEta(j, m), Output, PerMode("1"),
+        "Modal coordinate {i} of {n}"),
+    entry("{n}.eta_dot[{i}]", |j, _, m| Var::ModalEtaDot(j, m), Output, PerMode("1/s"),
+        "Modal rate {i} of {n}"),
+];
+
+/// Per sensor node of a flexible body.
+#[rustfmt::skip]
+const SENSOR: [Entry; 2] = [
+    entry("{n}.{node}.disp[{i}]", Var::NodeDisp, Output, Same("m", 3),
+        "Elastic displacement of node {node} of {n}, body-frame {x}"),
+    entry("{n}.{node}.rot[{i}]", Var::NodeRot, Output, Same("rad", 3),
+        "Elastic rotation of node {node} of {n}, body-frame {x}"),
+];
+
+/// Per device: its rates and motor torques.
+#[rustfmt::skip]
+const DEVICE: [Entry; 5] = [
+    entry("{n}.gamma", |d, _, _| Var::Gamma(d), Output, Same("rad", 1),
+        "Gimbal angle of {n}"),
+    entry("{n}.gamma_dot", |d, _, _| Var::GammaDot(d), Output, Same("rad/s", 1),
+        "Gimbal rate of {n}"),
+    entry("{n}.Omega", |d, _, _| Var::Omega(d), Output, Same("rad/s", 1),
+        "Wheel spin rate of {n} relative to its gimbal"),
+    entry("{n}.u_g", |d, _, _| Var::GimbalTorque(d), Output, Same("N.m", 1),
+        "Gimbal motor torque of {n} ({gimbal})"),
+    entry("{n}.u_s", |d, _, _| Var::WheelTorque(d), Output, Same("N.m", 1),
+        "Wheel motor torque of {n} ({wheel})"),
+];
+
+/// The system as a whole.
+#[rustfmt::skip]
+const SYSTEM: [Entry; 7] = [
+    entry("system.H[{i}]", |_, _, i| Var::SysH(i), Output, Same("N.m.s", 3),
+        "Total angular momentum about the system centre of mass, inertial {x}"),
+    entry("system.p[{i}]", |_, _, i| Var::SysP(i), Output, Same("N.s", 3),
+        "Total linear momentum, inertial {x}"),
+    entry("system.T", |_, _, _| Var::SysT, Output, Same("J", 1), "Kinetic energy"),
+    entry("system.V", |_, _, _| Var::SysV, Output, Same("J", 1),
+        "Potential energy (hinge springs, gravity)"),
+    entry("system.E", |_, _, _| Var::SysE, Output, Same("J", 1),
+        "Total mechanical energy T + V"),
+    entry("system.W_motor", |_, _, _| Var::SysWMotor, Output, Same("J", 1),
+        "Work done by all VSCMG motors since the start"),
+    entry("system.quat_norm_drift", |_, _, _| Var::SysQuatNormDrift, Output, Same("1", 1),
+        "Largest deviation of a hinge quaternion norm from 1 before renormalisation"),
+];
+
+/// The input of a device's gimbal motor, by channel.
+#[rustfmt::skip]
+fn gimbal_input(c: Channel) -> &'static [Entry] {
+    const TORQUE: [Entry; 1] = [entry("{n}.u_g_cmd", |d, _, _| Var::GimbalTorqueCmd(d), Input,
+        Same("N.m", 1), "Gimbal motor torque command of {n}")];
+    const RATE: [Entry; 1] = [entry("{n}.gamma_dot_cmd", |d, _, _| Var::GimbalRateCmd(d), Input,
+        Same("rad/s", 1), "Gimbal rate command of {n}")];
+    match c {
+        Channel::Torque => &TORQUE,
+        Channel::Servo | Channel::Prescribed => &RATE,
+        Channel::Locked => &[],
+    }
+}
+
+/// The input of a device's wheel motor, by channel.
+#[rustfmt::skip]
+fn wheel_input(c: Channel) -> &'static [Entry] {
+    const TORQUE: [Entry; 1] = [entry("{n}.u_s_cmd", |d, _, _| Var::WheelTorqueCmd(d), Input,
+        Same("N.m", 1), "Wheel motor torque command of {n}")];
+    const SPEED: [Entry; 1] = [entry("{n}.Omega_cmd", |d, _, _| Var::WheelSpeedCmd(d), Input,
+        Same("rad/s", 1), "Wheel speed command of {n}")];
+    const ACCELERATION: [Entry; 1] = [entry("{n}.Omega_dot_cmd", |d, _, _| Var::WheelAccelCmd(d),
+        Input, Same("rad/s2", 1), "Wheel acceleration command of {n}")];
+    match c {
+        Channel::Torque => &TORQUE,
+        Channel::Servo => &SPEED,
+        Channel::Prescribed => &ACCELERATION,
+        Channel::Locked => &[],
+    }
+}
+
+/// Per actuated hinge: one actuator per speed (by global speed index).
+#[rustfmt::skip]
+const ACTUATOR: [Entry; 1] = [
+    entry("{n}.joint.tau[{i}]", |_, u0, k| Var::JointTau(u0 + k), Input, Hinge(2),
+        "Actuator force/torque on speed {i} of the hinge of {n}"),
+];
+
+/// Per body with an external load.
+#[rustfmt::skip]
+const EXTERNAL: [Entry; 2] = [
+    entry("{n}.F_ext[{i}]", |j, _, i| Var::ForceExt(j, i), Input, Same("N", 3),
+        "External force at the origin of {n}, body-frame {x}"),
+    entry("{n}.T_ext[{i}]", |j, _, i| Var::TorqueExt(j, i), Input, Same("N.m", 3),
+        "External torque on {n}, body-frame {x}"),
+];
+
+/// The object a list of entries is filled in for.
+#[derive(Clone, Copy, Default)]
+struct Object<'a> {
+    /// Index of the body or device (the first index of [`Entry::var`]).
+    index: usize,
+    /// The second index of [`Entry::var`].
+    second: usize,
+    name: &'a str,
+    node: &'a str,
+    kind: Option<JointKind>,
+    modes: usize,
+    gimbal: &'a str,
+    wheel: &'a str,
+}
+
+impl Object<'_> {
+    fn units(&self, units: Units) -> Vec<&'static str> {
+        match units {
+            Same(u, n) => vec![u; n],
+            PerMode(u) => vec![u; self.modes],
+            Hinge(which) => self.kind.map_or(vec![], |k| joint_units(k)[which].to_vec()),
+        }
+    }
+
+    /// `pattern` with its placeholders replaced, for component `i`.
+    fn fill(&self, pattern: &str, i: usize) -> String {
+        let mut out = String::with_capacity(pattern.len() + 16);
+        let mut rest = pattern;
+        while let Some(open) = rest.find('{') {
+            out.push_str(&rest[..open]);
+            let close = open + rest[open..].find('}').expect("unclosed placeholder");
+            match &rest[open + 1..close] {
+                "n" => out.push_str(self.name),
+                "node" => out.push_str(self.node),
+                "kind" => out.push_str(self.kind.map_or("", JointKind::name)),
+                "gimbal" => out.push_str(self.gimbal),
+                "wheel" => out.push_str(self.wheel),
+                "i" => out.push_str(&(i + 1).to_string()),
+                "i0" => out.push_str(&i.to_string()),
+                "x" => out.push_str(["x", "y", "z"][i]),
+                p => panic!("unknown placeholder {{{p}}}"),
+            }
+            rest = &rest[close + 1..];
+        }
+        out.push_str(rest);
+        out
+    }
+}
+
+/// Appends the variables of `entries` for `object`, entry by entry, each
+/// component by component.
+fn push(v: &mut Vec<Variable>, entries: &[Entry], object: Object) {
+    for e in entries {
+        for (i, unit) in object.units(e.units).into_iter().enumerate() {
+            v.push(Variable {
+                name: object.fill(e.name, i),
+                var: (e.var)(object.index, object.second, i),
+                causality: e.causality,
+                unit,
+                description: object.fill(e.description, i),
+            });
+        }
+    }
+}
+
+/// Whether a motor torque is applied (an input or a loop's output) or
+/// required by a kinematic channel.
+fn how(c: Channel) -> &'static str {
+    if c.is_kinematic() {
+        "required"
+    } else {
+        "applied"
     }
 }
 
 impl VariableTable {
     pub fn new(model: &Model) -> VariableTable {
         let mut v = Vec::new();
-        let mut push = |name: String, var: Var, causality, unit, description: String| {
-            v.push(Variable {
-                name,
-                var,
-                causality,
-                unit,
-                description,
-            })
-        };
-        push(
-            "time".into(),
-            Var::Time,
-            Causality::Independent,
-            "s",
-            "Simulation time".into(),
-        );
-        let xyz = ["x", "y", "z"];
+        push(&mut v, &TIME, Object::default());
         for (j, b) in model.bodies.iter().enumerate() {
-            let n = &b.name;
-            for i in 0..3 {
-                push(
-                    format!("{n}.r[{}]", i + 1),
-                    Var::BodyPosition(j, i),
-                    Causality::Output,
-                    "m",
-                    format!("Position of the origin of {n}, inertial {}", xyz[i]),
-                );
-            }
-            for i in 0..3 {
-                push(
-                    format!("{n}.v[{}]", i + 1),
-                    Var::BodyVelocity(j, i),
-                    Causality::Output,
-                    "m/s",
-                    format!("Velocity of the origin of {n}, inertial {}", xyz[i]),
-                );
-            }
-            for i in 0..4 {
-                push(
-                    format!("{n}.quat[{}]", i + 1),
-                    Var::BodyQuat(j, i),
-                    Causality::Output,
-                    "1",
-                    format!("Attitude quaternion of {n} (scalar first, body to inertial), q{i}"),
-                );
-            }
-            for i in 0..3 {
-                push(
-                    format!("{n}.omega[{}]", i + 1),
-                    Var::BodyOmega(j, i),
-                    Causality::Output,
-                    "rad/s",
-                    format!("Angular velocity of {n}, body-frame {}", xyz[i]),
-                );
-            }
-            let (qu, uu, _) = joint_units(b.joint.kind);
-            for k in 0..b.joint.nq {
-                push(
-                    format!("{n}.joint.q[{}]", k + 1),
-                    Var::JointQ(j, k),
-                    Causality::Output,
-                    qu[k],
-                    format!(
-                        "Coordinate {} of the {} hinge of {n}",
-                        k + 1,
-                        format!("{:?}", b.joint.kind).to_lowercase()
-                    ),
-                );
-            }
-            for k in 0..b.joint.nu {
-                push(
-                    format!("{n}.joint.u[{}]", k + 1),
-                    Var::JointU(j, k),
-                    Causality::Output,
-                    uu[k],
-                    format!(
-                        "Speed {} of the {} hinge of {n}",
-                        k + 1,
-                        format!("{:?}", b.joint.kind).to_lowercase()
-                    ),
-                );
-            }
-            if let Some(f) = &b.flex {
-                for m in 0..f.n_modes {
-                    push(
-                        format!("{n}.eta[{}]", m + 1),
-                        Var::ModalEta(j, m),
-                        Causality::Output,
-                        "1",
-                        format!("Modal coordinate {} of {n}", m + 1),
-                    );
-                }
-                for m in 0..f.n_modes {
-                    push(
-                        format!("{n}.eta_dot[{}]", m + 1),
-                        Var::ModalEtaDot(j, m),
-                        Causality::Output,
-                        "1/s",
-                        format!("Modal rate {} of {n}", m + 1),
-                    );
-                }
-                for &k in &f.sensors {
-                    let node = &f.nodes[k].name;
-                    for i in 0..3 {
-                        push(
-                            format!("{n}.{node}.disp[{}]", i + 1),
-                            Var::NodeDisp(j, k, i),
-                            Causality::Output,
-                            "m",
-                            format!(
-                                "Elastic displacement of node {node} of {n}, body-frame {}",
-                                xyz[i]
-                            ),
-                        );
-                    }
-                    for i in 0..3 {
-                        push(
-                            format!("{n}.{node}.rot[{}]", i + 1),
-                            Var::NodeRot(j, k, i),
-                            Causality::Output,
-                            "rad",
-                            format!(
-                                "Elastic rotation of node {node} of {n}, body-frame {}",
-                                xyz[i]
-                            ),
-                        );
-                    }
-                }
-            }
-        }
-        for (i, d) in model.devices.iter().enumerate() {
-            let n = &d.name;
-            push(
-                format!("{n}.gamma"),
-                Var::Gamma(i),
-                Causality::Output,
-                "rad",
-                format!("Gimbal angle of {n}"),
-            );
-            push(
-                format!("{n}.gamma_dot"),
-                Var::GammaDot(i),
-                Causality::Output,
-                "rad/s",
-                format!("Gimbal rate of {n}"),
-            );
-            push(
-                format!("{n}.Omega"),
-                Var::Omega(i),
-                Causality::Output,
-                "rad/s",
-                format!("Wheel spin rate of {n} relative to its gimbal"),
-            );
-            let how = |c: Channel| {
-                if c.is_kinematic() {
-                    "required"
-                } else {
-                    "applied"
-                }
+            let body = Object {
+                index: j,
+                name: &b.name,
+                kind: Some(b.joint.kind),
+                ..Object::default()
             };
+            push(&mut v, &BODY, body);
+            let Some(f) = &b.flex else { continue };
             push(
-                format!("{n}.u_g"),
-                Var::GimbalTorque(i),
-                Causality::Output,
-                "N.m",
-                format!("Gimbal motor torque of {n} ({})", how(d.gimbal)),
+                &mut v,
+                &FLEXIBLE,
+                Object {
+                    modes: f.n_modes,
+                    ..body
+                },
             );
-            push(
-                format!("{n}.u_s"),
-                Var::WheelTorque(i),
-                Causality::Output,
-                "N.m",
-                format!("Wheel motor torque of {n} ({})", how(d.wheel)),
-            );
-        }
-        for i in 0..3 {
-            push(
-                format!("system.H[{}]", i + 1),
-                Var::SysH(i),
-                Causality::Output,
-                "N.m.s",
-                format!(
-                    "Total angular momentum about the system centre of mass, inertial {}",
-                    xyz[i]
-                ),
-            );
-        }
-        for i in 0..3 {
-            push(
-                format!("system.p[{}]", i + 1),
-                Var::SysP(i),
-                Causality::Output,
-                "N.s",
-                format!("Total linear momentum, inertial {}", xyz[i]),
-            );
-        }
-        push(
-            "system.T".into(),
-            Var::SysT,
-            Causality::Output,
-            "J",
-            "Kinetic energy".into(),
-        );
-        push(
-            "system.V".into(),
-            Var::SysV,
-            Causality::Output,
-            "J",
-            "Potential energy (hinge springs, gravity)".into(),
-        );
-        push(
-            "system.E".into(),
-            Var::SysE,
-            Causality::Output,
-            "J",
-            "Total mechanical energy T + V".into(),
-        );
-        push(
-            "system.W_motor".into(),
-            Var::SysWMotor,
-            Causality::Output,
-            "J",
-            "Work done by all VSCMG motors since the start".into(),
-        );
-        push(
-            "system.quat_norm_drift".into(),
-            Var::SysQuatNormDrift,
-            Causality::Output,
-            "1",
-            "Largest deviation of a hinge quaternion norm from 1 before renormalisation".into(),
-        );
-
-        // Inputs.
-        for (i, d) in model.devices.iter().enumerate() {
-            let n = &d.name;
-            match d.gimbal {
-                Channel::Torque => push(
-                    format!("{n}.u_g_cmd"),
-                    Var::GimbalTorqueCmd(i),
-                    Causality::Input,
-                    "N.m",
-                    format!("Gimbal motor torque command of {n}"),
-                ),
-                Channel::Servo | Channel::Prescribed => push(
-                    format!("{n}.gamma_dot_cmd"),
-                    Var::GimbalRateCmd(i),
-                    Causality::Input,
-                    "rad/s",
-                    format!("Gimbal rate command of {n}"),
-                ),
-                Channel::Locked => {}
+            for &k in &f.sensors {
+                let node = &f.nodes[k].name;
+                push(
+                    &mut v,
+                    &SENSOR,
+                    Object {
+                        second: k,
+                        node,
+                        ..body
+                    },
+                );
             }
-            match d.wheel {
-                Channel::Torque => push(
-                    format!("{n}.u_s_cmd"),
-                    Var::WheelTorqueCmd(i),
-                    Causality::Input,
-                    "N.m",
-                    format!("Wheel motor torque command of {n}"),
-                ),
-                Channel::Servo => push(
-                    format!("{n}.Omega_cmd"),
-                    Var::WheelSpeedCmd(i),
-                    Causality::Input,
-                    "rad/s",
-                    format!("Wheel speed command of {n}"),
-                ),
-                Channel::Prescribed => push(
-                    format!("{n}.Omega_dot_cmd"),
-                    Var::WheelAccelCmd(i),
-                    Causality::Input,
-                    "rad/s2",
-                    format!("Wheel acceleration command of {n}"),
-                ),
-                Channel::Locked => {}
-            }
+        }
+        let devices = model.devices.iter().enumerate().map(|(i, d)| {
+            let device = Object {
+                index: i,
+                name: &d.name,
+                gimbal: how(d.gimbal),
+                wheel: how(d.wheel),
+                ..Object::default()
+            };
+            (d, device)
+        });
+        for (_, device) in devices.clone() {
+            push(&mut v, &DEVICE, device);
+        }
+        push(&mut v, &SYSTEM, Object::default());
+        for (d, device) in devices {
+            push(&mut v, gimbal_input(d.gimbal), device);
+            push(&mut v, wheel_input(d.wheel), device);
         }
         for (j, b) in model.bodies.iter().enumerate() {
-            let n = &b.name;
+            let body = Object {
+                index: j,
+                second: b.u_offset,
+                name: &b.name,
+                kind: Some(b.joint.kind),
+                ..Object::default()
+            };
             if b.joint.actuated {
-                let (_, _, au) = joint_units(b.joint.kind);
-                for k in 0..b.joint.nu {
-                    push(
-                        format!("{n}.joint.tau[{}]", k + 1),
-                        Var::JointTau(b.u_offset + k),
-                        Causality::Input,
-                        au[k],
-                        format!(
-                            "Actuator force/torque on speed {} of the hinge of {n}",
-                            k + 1
-                        ),
-                    );
-                }
+                push(&mut v, &ACTUATOR, body);
             }
             if b.external_load {
-                for i in 0..3 {
-                    push(
-                        format!("{n}.F_ext[{}]", i + 1),
-                        Var::ForceExt(j, i),
-                        Causality::Input,
-                        "N",
-                        format!("External force at the origin of {n}, body-frame {}", xyz[i]),
-                    );
-                }
-                for i in 0..3 {
-                    push(
-                        format!("{n}.T_ext[{}]", i + 1),
-                        Var::TorqueExt(j, i),
-                        Causality::Input,
-                        "N.m",
-                        format!("External torque on {n}, body-frame {}", xyz[i]),
-                    );
-                }
+                push(&mut v, &EXTERNAL, body);
             }
         }
         VariableTable { variables: v }

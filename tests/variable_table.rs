@@ -63,7 +63,7 @@ fn every_device_kind_and_drive_mode_matches_its_snapshot() {
             d.drive = drive;
         }
         let model = Model::from_spec(&spec).unwrap();
-        let name = format!("bus_4vscmg_kinds_{}", format!("{drive:?}").to_lowercase());
+        let name = format!("bus_4vscmg_kinds_{drive}");
         compare(&name, &VariableTable::new(&model));
     }
 }
