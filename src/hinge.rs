@@ -1,4 +1,4 @@
-//! Hinge kinematics for every kind of contract §1: the relative rotation and
+//! Hinge kinematics for every kind of docs/conventions.md §3: the relative rotation and
 //! translation of `F_j` in `F_{j-}`, the motion maps from hinge speeds to
 //! relative angular velocity (in `F_j`) and relative translational velocity
 //! (in `F_{j-}`), and the coordinate rates (docs/derivation.md §3).

@@ -1,4 +1,4 @@
-//! The one table of named variables (contract §2 names), built once from the
+//! The one table of named variables (docs/conventions.md §10), built once from the
 //! model. The CSV header of `simulate`, the FMU's value references and its
 //! `modelDescription.xml` all come from it.
 

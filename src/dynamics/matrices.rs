@@ -1,4 +1,4 @@
-//! The global matrices of contract §5 at any state (docs/derivation.md §6.4, eq. (6.4)):
+//! The global matrices at any state (docs/derivation.md §6.4, eq. (6.4)):
 //!
 //! `M u̇ + (G + D) u + K δ = Q_nl + Q_ext + B_1 γ̇ + B_2 γ̈ + B_3 Ω̇`
 //!

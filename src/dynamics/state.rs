@@ -94,7 +94,7 @@ impl State {
     }
 }
 
-/// Values of every input of contract §4/issue list, held between updates.
+/// Values of every input (docs/conventions.md §8), held between updates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Inputs {
     /// Gimbal motor torque command (torque mode) [N m].

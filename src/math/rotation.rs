@@ -1,6 +1,6 @@
 //! Quaternions, scalar first `[q0, q1, q2, q3]`, rotating vectors from the
 //! body (inner) frame to the outer frame: `v_outer = C(q) v_body`
-//! (contract §2; docs/derivation.md eq. (2.1)–(2.3)).
+//! (docs/conventions.md §4; docs/derivation.md eq. (2.1)–(2.3)).
 
 use nalgebra::{Matrix3, Vector3};
 

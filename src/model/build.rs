@@ -1,5 +1,5 @@
 //! Validation of a [`ModelFile`] and numbering of its bodies so that
-//! `c(j) < j` (contract §1), giving the immutable [`Model`].
+//! `c(j) < j` (docs/conventions.md §1), giving the immutable [`Model`].
 
 use super::error::{check_finite, err, ModelError};
 use super::flex_build::build_flex;
@@ -153,7 +153,7 @@ pub struct Device {
     pub i_gg: f64,
     pub i_ws: f64,
     pub i_wt: f64,
-    /// `J_s = I_Gs + I_Ws`, `J_t = I_Gt + I_Wt`, `J_g = I_Gg + I_Wt` (contract §4).
+    /// `J_s = I_Gs + I_Ws`, `J_t = I_Gt + I_Wt`, `J_g = I_Gg + I_Wt` (docs/derivation.md §5, eq. (5.2)).
     pub j_s: f64,
     pub j_t: f64,
     pub j_g: f64,
@@ -941,7 +941,7 @@ fn build(spec: &ModelFile) -> Result<Model, ModelError> {
             joint.parent_node = Some(k);
         }
         let idx = bodies.len();
-        // Augment with the devices' point masses (contract §4): combined
+        // Augment with the devices' point masses (docs/derivation.md §5, eq. (5.3)): combined
         // centre of mass and parallel-axis inertia, eq. (5.3). A device on
         // a flexible node is a particle moving with the node instead.
         let my_devices: Vec<usize> = devices
@@ -996,7 +996,7 @@ fn build(spec: &ModelFile) -> Result<Model, ModelError> {
         nu += body.joint.nu;
         bodies.push(body);
     }
-    // Modal coordinates follow all hinge coordinates (contract §2).
+    // Modal coordinates follow all hinge coordinates (docs/conventions.md §7).
     for b in bodies.iter_mut() {
         if let Some(f) = b.flex.as_mut() {
             f.q_offset = nq;

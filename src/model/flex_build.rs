@@ -1,4 +1,4 @@
-//! Validation of flexible-body data (contract §3) into a [`FlexBody`].
+//! Validation of flexible-body data (docs/conventions.md §6) into a [`FlexBody`].
 
 use super::error::{check_finite, err, ModelError};
 use super::schema::{FlexSpec, NodalSpec};
@@ -139,7 +139,7 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
 }
 
 /// Constrained modes: a node at the inboard hinge point where every shape
-/// vanishes (contract §3). `nodes_path` names the nodes, `modes_path` the
+/// vanishes (docs/conventions.md §6). `nodes_path` names the nodes, `modes_path` the
 /// shapes in errors.
 pub fn constrained_modes(
     body: &FlexBody,

@@ -202,7 +202,7 @@ pub struct BodySpec {
     #[serde(default = "default_true")]
     pub external_load: bool,
     pub joint: JointSpec,
-    /// Modal data making the body flexible (contract §3); rigid without.
+    /// Modal data making the body flexible (docs/conventions.md §6); rigid without.
     #[serde(default)]
     pub flex: Option<FlexSpec>,
 }
@@ -398,7 +398,7 @@ fn default_true() -> bool {
 }
 
 file_words! {
-    /// Hinge kinds of contract §1.
+    /// Hinge kinds (docs/conventions.md §3).
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
     pub enum JointKind {
         Fixed = "fixed",
@@ -499,7 +499,7 @@ file_words! {
 }
 
 file_words! {
-    /// How the device's motors are commanded (contract §4).
+    /// How the device's motors are commanded (docs/conventions.md §5).
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
     pub enum DriveMode {
         Torque = "torque",
