@@ -58,7 +58,9 @@ mod tests {
             assert!(seen.insert(word.clone()), "{word} twice");
             // A word is what the file accepts: lowercase, no Debug text.
             assert_ne!(word, format!("{v:?}"));
-            assert!(word.chars().all(|c| c.is_ascii_lowercase() || c == '_'));
+            assert!(word
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_'));
         }
     }
 
