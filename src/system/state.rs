@@ -94,8 +94,7 @@ impl State {
     }
 }
 
-/// Values of every input, held between updates (docs/derivation.md §2;
-/// the FMU's input variables, docs/fmu.md).
+/// Values of every input (docs/conventions.md §8), held between updates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Inputs {
     /// Gimbal motor torque command (torque mode) [N m].
