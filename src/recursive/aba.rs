@@ -15,58 +15,15 @@
 
 use super::flex::{node_motion, NodeMotion};
 use super::leaf::{device_accelerations, device_leaves};
+use super::load::Load;
 use super::modal::{condense, flexible_body};
 use super::spatial::{join, motion_transform};
 use super::workspace::Workspace;
 use crate::hinge::{hinge_deflection, hinge_motion, MAX_HINGE_SPEEDS};
-use crate::model::{Channel, Device, Model};
+use crate::model::Model;
 use crate::system::drive::applied_torques;
 use crate::system::{DynamicsError, Inputs, MotorTorques};
 use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6};
-
-/// What drives the accelerations.
-#[derive(Debug, Clone, Copy)]
-pub(super) enum Load<'a> {
-    /// The inputs, gravity, springs, dampers and motor torques act; a
-    /// prescribed or locked gimbal has `γ̈ = 0` between input updates, a
-    /// prescribed wheel `Ω̇ = Ω̇_cmd`, a locked one `Ω̇ = 0`.
-    Forces(&'a Inputs),
-    /// The impulse of a jump of the prescribed gimbal rates (eq. (7.4)): no
-    /// force acts, the state's speeds are zero, and the known accelerations
-    /// of the prescribed gimbals are the jumps (per device).
-    Impulse(&'a [f64]),
-}
-
-impl Load<'_> {
-    fn inputs(&self) -> Option<&Inputs> {
-        match self {
-            Load::Forces(i) => Some(i),
-            Load::Impulse(_) => None,
-        }
-    }
-
-    /// The known acceleration of device `i`'s gimbal, `None` when free.
-    pub(super) fn gimbal_known(&self, d: &Device, i: usize) -> Option<f64> {
-        if !d.gimbal.is_kinematic() {
-            return None;
-        }
-        Some(match self {
-            Load::Impulse(jump) if d.gimbal == Channel::Prescribed => jump[i],
-            _ => 0.0,
-        })
-    }
-
-    /// The known acceleration of device `i`'s wheel, `None` when free.
-    pub(super) fn wheel_known(&self, d: &Device, i: usize) -> Option<f64> {
-        if !d.wheel.is_kinematic() {
-            return None;
-        }
-        Some(match (self, d.wheel) {
-            (Load::Forces(inputs), Channel::Prescribed) => inputs.omega_dot_cmd[i],
-            _ => 0.0,
-        })
-    }
-}
 
 /// Forward dynamics: afterwards `ws.zdot` holds `[u̇ | γ̈ | Ω̇]` and
 /// `ws.devices[i]` the motor torques. Allocation-free.

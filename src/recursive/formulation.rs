@@ -3,7 +3,8 @@
 //! force and zero speeds (docs/recursive.md §3, docs/derivation.md (7.4)),
 //! and the motion from its own transforms.
 
-use super::aba::{accelerations, solve, Load};
+use super::aba::{accelerations, solve};
+use super::load::Load;
 use super::observe::motion;
 use super::workspace::Workspace;
 use crate::model::Model;

@@ -5,8 +5,8 @@
 //! in the last pass; a kinematic channel (prescribed, locked) is a driven
 //! joint whose torque is an output.
 
-use super::aba::Load;
 use super::flex::node_motion;
+use super::load::Load;
 use super::spatial::ang;
 use super::workspace::Workspace;
 use crate::model::Model;

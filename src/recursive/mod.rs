@@ -30,6 +30,7 @@ mod aba;
 mod flex;
 mod formulation;
 mod leaf;
+mod load;
 mod modal;
 mod observe;
 mod spatial;
