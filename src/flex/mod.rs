@@ -4,3 +4,4 @@
 pub mod beam;
 pub mod body;
 pub mod invariants;
+pub mod particle_invariants;
