@@ -137,6 +137,46 @@ fn nodes(path: &str, ns: &[SidNodeSpec], nm: usize) -> Result<Vec<FlexNode>, Mod
 /// caller's). The constrained-mode check needs the hinge and is separate.
 pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
     let nm = s.shape_integral.len();
+    let (inertia, rotary_inertia) = rigid_integrals(path, s)?;
+    let shape = shape_integrals(path, s, nm)?;
+    let position_shape = position_shapes(path, s, nm)?;
+    let shape_shape = shape_products(path, s, nm)?;
+    let (rotary_shape, rotary_shape_shape) = rotary_shapes(path, s, nm)?;
+    let inv = ModalInvariants::new(
+        s.mass,
+        Vector3::from(s.first_moment),
+        inertia,
+        rotary_inertia,
+        shape,
+        position_shape,
+        shape_shape,
+        rotary_shape,
+        rotary_shape_shape,
+    );
+    let modal_mass = inv.modal_mass();
+    check_modal_mass(&format!("{path}.shape_product_integral"), &modal_mass)?;
+    moment_matrix(path, &inv)?;
+    let stiffness = modal_stiffness(path, s, &modal_mass)?;
+    let nodes = nodes(path, &s.nodes, nm)?;
+    // ω_m = √(K_mm / M_mm), eq. (10.8) (the natural frequency for diagonal
+    // K and M, the Rayleigh quotient of mode m otherwise).
+    let omega = (0..nm)
+        .map(|m| (stiffness[(m, m)] / modal_mass[(m, m)]).sqrt())
+        .collect();
+    Ok(FlexBody::new(
+        nm,
+        Vec::new(),
+        nodes,
+        stiffness,
+        omega,
+        Some(inv),
+    ))
+}
+
+/// The rigid-body integrals (eq. (11.1)): mass `> 0`, finite first moment,
+/// and the symmetric positive semi-definite inertia `J_0` about the body
+/// origin and rotary inertia `Σ I_k` (zero when absent).
+fn rigid_integrals(path: &str, s: &SidSpec) -> Result<(Matrix3<f64>, Matrix3<f64>), ModelError> {
     if !(s.mass.is_finite() && s.mass > 0.0) {
         return Err(err(
             format!("{path}.mass"),
@@ -144,26 +184,35 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
         ));
     }
     check_finite(&format!("{path}.first_moment"), &s.first_moment)?;
-    let ip = format!("{path}.inertia");
-    let inertia = mat3(&ip, &s.inertia)?;
-    symmetric(&ip, &dm3(&inertia))?;
-    psd(&ip, "inertia tensor", &dm3(&inertia))?;
-    let inertia = (inertia + inertia.transpose()) * 0.5;
-    let rip = format!("{path}.rotary_inertia");
+    let inertia = symmetric_psd3(&format!("{path}.inertia"), "inertia tensor", &s.inertia)?;
     let rotary_inertia = match &s.rotary_inertia {
-        Some(r) => {
-            let r = mat3(&rip, r)?;
-            symmetric(&rip, &dm3(&r))?;
-            psd(&rip, "rotary inertia", &dm3(&r))?;
-            (r + r.transpose()) * 0.5
-        }
+        Some(r) => symmetric_psd3(&format!("{path}.rotary_inertia"), "rotary inertia", r)?,
         None => Matrix3::zeros(),
     };
+    Ok((inertia, rotary_inertia))
+}
+
+/// A finite, symmetric, positive semi-definite 3×3 matrix (`what` names it
+/// in messages), symmetrized.
+fn symmetric_psd3(path: &str, what: &str, m: &[[f64; 3]; 3]) -> Result<Matrix3<f64>, ModelError> {
+    let m = mat3(path, m)?;
+    symmetric(path, &dm3(&m))?;
+    psd(path, what, &dm3(&m))?;
+    Ok((m + m.transpose()) * 0.5)
+}
+
+/// Per mode `A_m = Σ m Φ_m` (eq. (11.2)).
+fn shape_integrals(path: &str, s: &SidSpec, nm: usize) -> Result<Vec<Vector3<f64>>, ModelError> {
     let mut shape = Vec::with_capacity(nm);
     for v in &s.shape_integral {
         check_finite(&format!("{path}.shape_integral"), v)?;
         shape.push(Vector3::from(*v));
     }
+    Ok(shape)
+}
+
+/// Per mode `P_m = Σ m p Φ_mᵀ` (eq. (11.2)).
+fn position_shapes(path: &str, s: &SidSpec, nm: usize) -> Result<Vec<Matrix3<f64>>, ModelError> {
     let pp = format!("{path}.position_shape_integral");
     count(
         &pp,
@@ -171,11 +220,15 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
         nm,
         s.position_shape_integral.len(),
     )?;
-    let position_shape = s
-        .position_shape_integral
+    s.position_shape_integral
         .iter()
         .map(|m| mat3(&pp, m))
-        .collect::<Result<Vec<_>, _>>()?;
+        .collect()
+}
+
+/// Per pair `Q_mn = Σ m Φ_m Φ_nᵀ` (eq. (11.2)), index `m * nm + n`:
+/// `Q_nm = Q_mnᵀ`, and the Gram matrix `Σ m [Φ_1; …; Φ_n][…]ᵀ` is PSD.
+fn shape_products(path: &str, s: &SidSpec, nm: usize) -> Result<Vec<Matrix3<f64>>, ModelError> {
     let qp = format!("{path}.shape_product_integral");
     count(
         &qp,
@@ -195,7 +248,6 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
             shape_shape.push(mat3(&format!("{qp}[{m}]"), q)?);
         }
     }
-    // Q_nm = Q_mnᵀ, and the Gram matrix Σ m [Φ_1; …; Φ_n][…]ᵀ is PSD.
     let mut gram = DMatrix::zeros(3 * nm, 3 * nm);
     for m in 0..nm {
         for n in 0..nm {
@@ -220,6 +272,16 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
         "matrix of shape products (∫ Φ Φᵀ dm over all modes)",
         &gram,
     )?;
+    Ok(shape_shape)
+}
+
+/// Per mode `Σ I Ψ_m` and the PSD matrix `Σ Ψᵀ I Ψ` (eq. (11.2)); zero
+/// when absent.
+fn rotary_shapes(
+    path: &str,
+    s: &SidSpec,
+    nm: usize,
+) -> Result<(Vec<Vector3<f64>>, DMatrix<f64>), ModelError> {
     let rsp = format!("{path}.rotary_shape_integral");
     let rotary_shape = match &s.rotary_shape_integral {
         Some(v) => {
@@ -236,19 +298,14 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
         None => DMatrix::zeros(nm, nm),
     };
     psd(&rpp, "matrix (Σ Ψᵀ I Ψ)", &rotary_shape_shape)?;
-    let inv = ModalInvariants::new(
-        s.mass,
-        Vector3::from(s.first_moment),
-        inertia,
-        rotary_inertia,
-        shape,
-        position_shape,
-        shape_shape,
-        rotary_shape,
-        rotary_shape_shape,
-    );
-    let modal_mass = inv.modal_mass();
-    for m in 0..nm {
+    Ok((rotary_shape, rotary_shape_shape))
+}
+
+/// The modal mass (eq. (11.5)) is positive definite: every mode moves some
+/// mass and no mode is a combination of the others. `qp` is the path of
+/// the shape products.
+fn check_modal_mass(qp: &str, modal_mass: &DMatrix<f64>) -> Result<(), ModelError> {
+    for m in 0..modal_mass.nrows() {
         if modal_mass[(m, m)].is_nan() || modal_mass[(m, m)] <= 0.0 {
             return Err(err(
                 format!("{qp}[{m}][{m}]"),
@@ -259,20 +316,30 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
             ));
         }
     }
-    let (lo, rel) = min_eig_rel(&modal_mass);
+    let (lo, rel) = min_eig_rel(modal_mass);
     if rel <= PSD_TOL {
         return Err(err(
-            &qp,
+            qp,
             format!("expected a positive definite modal mass (tr ∫ Φ_m Φ_nᵀ dm + Σ Ψᵀ I Ψ), found the eigenvalue {lo:e} (linearly dependent modes)"),
         ));
     }
-    moment_matrix(path, &inv)?;
-    let stiffness = match (&s.modal_stiffness, &s.frequencies) {
+    Ok(())
+}
+
+/// The modal stiffness: given as a PSD matrix, or from frequencies as the
+/// diagonal `K_mm = (2π f)² M_mm` (eq. (10.8)); exactly one of the two.
+fn modal_stiffness(
+    path: &str,
+    s: &SidSpec,
+    modal_mass: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, ModelError> {
+    let nm = modal_mass.nrows();
+    match (&s.modal_stiffness, &s.frequencies) {
         (Some(k), None) => {
             let kp = format!("{path}.modal_stiffness");
             let k = square(&kp, k, nm)?;
             psd(&kp, "modal stiffness", &k)?;
-            k
+            Ok(k)
         }
         (None, Some(f)) => {
             let fp = format!("{path}.frequencies");
@@ -283,42 +350,24 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
                     format!("expected finite frequencies >= 0 [Hz], found {x}"),
                 ));
             }
-            DMatrix::from_fn(nm, nm, |m, n| {
+            Ok(DMatrix::from_fn(nm, nm, |m, n| {
                 if m == n {
                     // K_mm = (2π f)² M_mm, eq. (10.8).
                     (2.0 * std::f64::consts::PI * f[m]).powi(2) * modal_mass[(m, m)]
                 } else {
                     0.0
                 }
-            })
+            }))
         }
-        (Some(_), Some(_)) => {
-            return Err(err(
-                path,
-                "expected either modal_stiffness or frequencies, found both",
-            ))
-        }
-        (None, None) => {
-            return Err(err(
-                path,
-                "expected modal_stiffness or frequencies [Hz], found neither",
-            ))
-        }
-    };
-    let nodes = nodes(path, &s.nodes, nm)?;
-    // ω_m = √(K_mm / M_mm), eq. (10.8) (the natural frequency for diagonal
-    // K and M, the Rayleigh quotient of mode m otherwise).
-    let omega = (0..nm)
-        .map(|m| (stiffness[(m, m)] / modal_mass[(m, m)]).sqrt())
-        .collect();
-    Ok(FlexBody::new(
-        nm,
-        Vec::new(),
-        nodes,
-        stiffness,
-        omega,
-        Some(inv),
-    ))
+        (Some(_), Some(_)) => Err(err(
+            path,
+            "expected either modal_stiffness or frequencies, found both",
+        )),
+        (None, None) => Err(err(
+            path,
+            "expected modal_stiffness or frequencies [Hz], found neither",
+        )),
+    }
 }
 
 /// An n×n symmetric matrix given as rows.
