@@ -1,7 +1,7 @@
 //! Validation of flexible-body data (contract §3) into a [`FlexBody`].
 
 use super::error::{check_finite, err, ModelError};
-use super::schema::{FlexSpec, NodalSpec};
+use super::schema::{BeamFileSpec, FlexSpec, NodalSpec, NodeSpec};
 use crate::flex::beam::BeamSpec;
 use crate::flex::body::{beam_body, FlexBody, FlexNode, Particle};
 use nalgebra::{DMatrix, Matrix3, Vector3};
@@ -10,6 +10,9 @@ use nalgebra::{DMatrix, Matrix3, Vector3};
 /// node (the constrained-mode condition).
 const CLAMP_TOL: f64 = 1e-9;
 
+/// A body from nodal data (docs/model-format.md "`[body.flex.nodal]`";
+/// docs/derivation.md §10): one particle per node, with its modal
+/// stiffness from a frequency or given (eq. (10.8)).
 fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
     let nm = n.modes.len();
     if n.nodes.is_empty() {
@@ -21,74 +24,10 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
     let nn = n.nodes.len();
     let mut nodes = Vec::with_capacity(nn);
     let mut particles = Vec::with_capacity(nn);
-    for (k, node) in n.nodes.iter().enumerate() {
-        let p = format!("{path}.nodes[{k}]");
-        if n.nodes[..k].iter().any(|o| o.name == node.name) {
-            return Err(err(
-                format!("{p}.name"),
-                format!("expected a unique node name, found \"{}\" twice", node.name),
-            ));
-        }
-        check_finite(&format!("{p}.position"), &node.position)?;
-        if node.mass.is_nan() || node.mass < 0.0 || !node.mass.is_finite() {
-            return Err(err(
-                format!("{p}.mass"),
-                format!("expected a finite mass >= 0 [kg], found {}", node.mass),
-            ));
-        }
-        check_finite(&format!("{p}.inertia"), &node.inertia)?;
-        check_finite(&format!("{p}.inertia_products"), &node.inertia_products)?;
-        let [a, b, c] = node.inertia;
-        let [xy, xz, yz] = node.inertia_products;
-        let i = Matrix3::new(a, xy, xz, xy, b, yz, xz, yz, c);
-        let eig = nalgebra::SymmetricEigen::new(i).eigenvalues;
-        if eig.min() < -1e-12 * eig.abs().max() {
-            return Err(err(format!("{p}.inertia"), format!("expected a positive semi-definite rotary inertia, found eigenvalues [{}, {}, {}]", eig[0], eig[1], eig[2])));
-        }
-        let mut phi = Vec::with_capacity(nm);
-        let mut psi = Vec::with_capacity(nm);
-        for (m, mode) in n.modes.iter().enumerate() {
-            let mp = format!("{path}.modes[{m}]");
-            if mode.phi.len() != nn {
-                return Err(err(
-                    format!("{mp}.phi"),
-                    format!(
-                        "expected one [x, y, z] per node ({nn}), found {}",
-                        mode.phi.len()
-                    ),
-                ));
-            }
-            check_finite(&format!("{mp}.phi"), mode.phi[k].as_slice())?;
-            phi.push(Vector3::from(mode.phi[k]));
-            match &mode.psi {
-                Some(ps) => {
-                    if ps.len() != nn {
-                        return Err(err(
-                            format!("{mp}.psi"),
-                            format!("expected one [x, y, z] per node ({nn}), found {}", ps.len()),
-                        ));
-                    }
-                    check_finite(&format!("{mp}.psi"), ps[k].as_slice())?;
-                    psi.push(Vector3::from(ps[k]));
-                }
-                None => psi.push(Vector3::zeros()),
-            }
-        }
-        nodes.push(FlexNode {
-            name: node.name.clone(),
-            r_NB_B: Vector3::from(node.position),
-            phi: phi.clone(),
-            psi: psi.clone(),
-            fs: None,
-        });
-        particles.push(Particle {
-            r_PB_B: Vector3::from(node.position),
-            mass: node.mass,
-            I_B: i,
-            phi,
-            psi,
-            fs: None,
-        });
+    for k in 0..nn {
+        let (node, particle) = nodal_node(path, n, k)?;
+        nodes.push(node);
+        particles.push(particle);
     }
     let mut body = FlexBody::new(
         nm,
@@ -98,6 +37,116 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
         vec![0.0; nm],
         None,
     );
+    nodal_stiffness(path, n, &mut body)?;
+    Ok(body)
+}
+
+/// Node `k` of nodal data, and the particle it carries: unique name,
+/// finite position, mass `>= 0`, PSD rotary inertia, shapes.
+fn nodal_node(path: &str, n: &NodalSpec, k: usize) -> Result<(FlexNode, Particle), ModelError> {
+    let node = &n.nodes[k];
+    let p = format!("{path}.nodes[{k}]");
+    if n.nodes[..k].iter().any(|o| o.name == node.name) {
+        return Err(err(
+            format!("{p}.name"),
+            format!("expected a unique node name, found \"{}\" twice", node.name),
+        ));
+    }
+    check_finite(&format!("{p}.position"), &node.position)?;
+    if node.mass.is_nan() || node.mass < 0.0 || !node.mass.is_finite() {
+        return Err(err(
+            format!("{p}.mass"),
+            format!("expected a finite mass >= 0 [kg], found {}", node.mass),
+        ));
+    }
+    let i = nodal_rotary_inertia(&p, node)?;
+    let (phi, psi) = nodal_shapes(path, n, k)?;
+    Ok((
+        FlexNode {
+            name: node.name.clone(),
+            r_NB_B: Vector3::from(node.position),
+            phi: phi.clone(),
+            psi: psi.clone(),
+            fs: None,
+        },
+        Particle {
+            r_PB_B: Vector3::from(node.position),
+            mass: node.mass,
+            I_B: i,
+            phi,
+            psi,
+            fs: None,
+        },
+    ))
+}
+
+/// The rotary inertia of the node at `p`, positive semi-definite.
+fn nodal_rotary_inertia(p: &str, node: &NodeSpec) -> Result<Matrix3<f64>, ModelError> {
+    check_finite(&format!("{p}.inertia"), &node.inertia)?;
+    check_finite(&format!("{p}.inertia_products"), &node.inertia_products)?;
+    let [a, b, c] = node.inertia;
+    let [xy, xz, yz] = node.inertia_products;
+    let i = Matrix3::new(a, xy, xz, xy, b, yz, xz, yz, c);
+    let eig = nalgebra::SymmetricEigen::new(i).eigenvalues;
+    if eig.min() < -1e-12 * eig.abs().max() {
+        return Err(err(
+            format!("{p}.inertia"),
+            format!(
+                "expected a positive semi-definite rotary inertia, found eigenvalues [{}, {}, {}]",
+                eig[0], eig[1], eig[2]
+            ),
+        ));
+    }
+    Ok(i)
+}
+
+/// One vector per mode at a node (a translational or rotational shape).
+type ModeVectors = Vec<Vector3<f64>>;
+
+/// The translational shapes `Φ` and rotational shapes `Ψ` (zero when
+/// absent) of every mode at node `k`.
+fn nodal_shapes(
+    path: &str,
+    n: &NodalSpec,
+    k: usize,
+) -> Result<(ModeVectors, ModeVectors), ModelError> {
+    let (nm, nn) = (n.modes.len(), n.nodes.len());
+    let mut phi = Vec::with_capacity(nm);
+    let mut psi = Vec::with_capacity(nm);
+    for (m, mode) in n.modes.iter().enumerate() {
+        let mp = format!("{path}.modes[{m}]");
+        if mode.phi.len() != nn {
+            return Err(err(
+                format!("{mp}.phi"),
+                format!(
+                    "expected one [x, y, z] per node ({nn}), found {}",
+                    mode.phi.len()
+                ),
+            ));
+        }
+        check_finite(&format!("{mp}.phi"), mode.phi[k].as_slice())?;
+        phi.push(Vector3::from(mode.phi[k]));
+        match &mode.psi {
+            Some(ps) => {
+                if ps.len() != nn {
+                    return Err(err(
+                        format!("{mp}.psi"),
+                        format!("expected one [x, y, z] per node ({nn}), found {}", ps.len()),
+                    ));
+                }
+                check_finite(&format!("{mp}.psi"), ps[k].as_slice())?;
+                psi.push(Vector3::from(ps[k]));
+            }
+            None => psi.push(Vector3::zeros()),
+        }
+    }
+    Ok((phi, psi))
+}
+
+/// Per mode of nodal data: modal mass `> 0`, and the modal stiffness
+/// `K_mm` from a frequency, `(2π f)² M_mm`, or given, with `ω_m =
+/// √(K_mm / M_mm)` (eq. (10.8)).
+fn nodal_stiffness(path: &str, n: &NodalSpec, body: &mut FlexBody) -> Result<(), ModelError> {
     for (m, mode) in n.modes.iter().enumerate() {
         let mp = format!("{path}.modes[{m}]");
         let mass = body.modal_mass[(m, m)];
@@ -135,7 +184,7 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
         body.stiffness[(m, m)] = k;
         body.omega[m] = (k / mass).sqrt();
     }
-    Ok(body)
+    Ok(())
 }
 
 /// Constrained modes: a node at the inboard hinge point where every shape
@@ -177,7 +226,9 @@ pub fn constrained_modes(
 }
 
 /// Builds and validates the flexible data of the body at `path`, whose
-/// inboard hinge node is at `r_hinge_B`.
+/// inboard hinge node is at `r_hinge_B` (docs/model-format.md "Flexible
+/// bodies", "`[body.flex]`"): the modes from exactly one source, then
+/// damping, initial modal state, sensors and geometric stiffening.
 pub fn build_flex(
     path: &str,
     f: &FlexSpec,
@@ -202,60 +253,20 @@ pub fn build_flex(
             ),
         ));
     }
-    let mut body = if let Some(b) = &f.beam {
-        let bp = format!("{fp}.beam");
-        check_finite(
-            &bp,
-            &[
-                b.length,
-                b.ei_y,
-                b.ei_z,
-                b.ea,
-                b.gj,
-                b.mass_per_length,
-                b.polar_inertia_per_length,
-            ],
-        )?;
-        let unit = |name: &str, v: [f64; 3]| -> Result<Vector3<f64>, ModelError> {
-            let x = Vector3::from(v);
-            if (x.norm() - 1.0).abs() > 1e-6 {
-                return Err(err(
-                    format!("{bp}.{name}"),
-                    format!("expected a unit vector, found norm {}", x.norm()),
-                ));
-            }
-            Ok(x.normalize())
-        };
-        let axis = unit("axis", b.axis)?;
-        let y = unit("y_axis", b.y_axis)?;
-        if axis.dot(&y).abs() > 1e-6 {
-            return Err(err(
-                format!("{bp}.y_axis"),
-                format!(
-                    "expected a direction perpendicular to axis, found a cosine of {}",
-                    axis.dot(&y)
-                ),
-            ));
-        }
-        let spec = BeamSpec {
-            length: b.length,
-            ei_y: b.ei_y,
-            ei_z: b.ei_z,
-            ea: b.ea,
-            gj: b.gj,
-            mass_per_length: b.mass_per_length,
-            polar_inertia_per_length: b.polar_inertia_per_length,
-            n_elements: b.elements,
-            n_modes: b.modes,
-            origin: Vector3::from(b.origin),
-            axis,
-            y_axis: (y - axis * axis.dot(&y)).normalize(),
-        };
-        let (body, _, _) = beam_body(&spec).map_err(|e| {
-            let e = e.strip_prefix("beam: ").unwrap_or(&e).to_string();
-            err(&bp, format!("expected a valid beam: {e}"))
-        })?;
-        body
+    let mut body = modal_source(&fp, f, r_hinge_B)?;
+    modal_damping(&fp, f, &mut body)?;
+    initial_modal_state(&fp, f, &mut body)?;
+    sensors(&fp, f, &mut body)?;
+    body.geometric_stiffening = geometric_stiffening(&fp, f, &body)?;
+    Ok(body)
+}
+
+/// The modes from the one source at `fp` (`{path}.flex`): a beam, nodal
+/// data or SID invariants, the last two with constrained modes at
+/// `r_hinge_B`. Data files must have been inlined by the loader.
+fn modal_source(fp: &str, f: &FlexSpec, r_hinge_B: &Vector3<f64>) -> Result<FlexBody, ModelError> {
+    if let Some(b) = &f.beam {
+        beam_source(&format!("{fp}.beam"), b)
     } else if let Some(n) = &f.nodal {
         let body = nodal_body(&format!("{fp}.nodal"), n)?;
         constrained_modes(
@@ -264,7 +275,7 @@ pub fn build_flex(
             &format!("{fp}.nodal.nodes"),
             &format!("{fp}.nodal.modes"),
         )?;
-        body
+        Ok(body)
     } else if let Some(s) = &f.sid {
         let sp = format!("{fp}.sid");
         let body = super::sid::sid_body(&sp, s)?;
@@ -274,12 +285,74 @@ pub fn build_flex(
             &format!("{sp}.nodes"),
             &format!("{sp}.nodes"),
         )?;
-        body
+        Ok(body)
     } else if f.sid_file.is_some() {
-        return Err(err(format!("{fp}.sid_file"), "expected the file's data inlined by the loader, found a bare reference (read the model with Model::from_file)"));
+        Err(err(format!("{fp}.sid_file"), "expected the file's data inlined by the loader, found a bare reference (read the model with Model::from_file)"))
     } else {
-        return Err(err(format!("{fp}.nodal_file"), "expected the file's data inlined by the loader, found a bare reference (read the model with Model::from_file)"));
+        Err(err(format!("{fp}.nodal_file"), "expected the file's data inlined by the loader, found a bare reference (read the model with Model::from_file)"))
+    }
+}
+
+/// A beam body from `[body.flex.beam]` at `bp` (docs/model-format.md;
+/// docs/beam.md): finite properties, unit and perpendicular axes.
+fn beam_source(bp: &str, b: &BeamFileSpec) -> Result<FlexBody, ModelError> {
+    check_finite(
+        bp,
+        &[
+            b.length,
+            b.ei_y,
+            b.ei_z,
+            b.ea,
+            b.gj,
+            b.mass_per_length,
+            b.polar_inertia_per_length,
+        ],
+    )?;
+    let unit = |name: &str, v: [f64; 3]| -> Result<Vector3<f64>, ModelError> {
+        let x = Vector3::from(v);
+        if (x.norm() - 1.0).abs() > 1e-6 {
+            return Err(err(
+                format!("{bp}.{name}"),
+                format!("expected a unit vector, found norm {}", x.norm()),
+            ));
+        }
+        Ok(x.normalize())
     };
+    let axis = unit("axis", b.axis)?;
+    let y = unit("y_axis", b.y_axis)?;
+    if axis.dot(&y).abs() > 1e-6 {
+        return Err(err(
+            format!("{bp}.y_axis"),
+            format!(
+                "expected a direction perpendicular to axis, found a cosine of {}",
+                axis.dot(&y)
+            ),
+        ));
+    }
+    let spec = BeamSpec {
+        length: b.length,
+        ei_y: b.ei_y,
+        ei_z: b.ei_z,
+        ea: b.ea,
+        gj: b.gj,
+        mass_per_length: b.mass_per_length,
+        polar_inertia_per_length: b.polar_inertia_per_length,
+        n_elements: b.elements,
+        n_modes: b.modes,
+        origin: Vector3::from(b.origin),
+        axis,
+        y_axis: (y - axis * axis.dot(&y)).normalize(),
+    };
+    let (body, _, _) = beam_body(&spec).map_err(|e| {
+        let e = e.strip_prefix("beam: ").unwrap_or(&e).to_string();
+        err(bp, format!("expected a valid beam: {e}"))
+    })?;
+    Ok(body)
+}
+
+/// Modal damping `D = diag(2 ζ ω m)` (eq. (10.8)) from one ratio for all
+/// modes or one per mode.
+fn modal_damping(fp: &str, f: &FlexSpec, body: &mut FlexBody) -> Result<(), ModelError> {
     let nm = body.n_modes;
     if let Some(z) = &f.damping_ratio {
         check_finite(&format!("{fp}.damping_ratio"), z)?;
@@ -301,6 +374,12 @@ pub fn build_flex(
             body.damping[(m, m)] = 2.0 * zeta * body.omega[m] * body.modal_mass[(m, m)];
         }
     }
+    Ok(())
+}
+
+/// Initial modal coordinates `eta0` and rates `eta_dot0`, one per mode.
+fn initial_modal_state(fp: &str, f: &FlexSpec, body: &mut FlexBody) -> Result<(), ModelError> {
+    let nm = body.n_modes;
     for (name, v, dst) in [("eta0", &f.eta0, 0), ("eta_dot0", &f.eta_dot0, 1)] {
         if let Some(v) = v {
             if v.len() != nm {
@@ -317,6 +396,11 @@ pub fn build_flex(
             }
         }
     }
+    Ok(())
+}
+
+/// The nodes named as sensors, in order.
+fn sensors(fp: &str, f: &FlexSpec, body: &mut FlexBody) -> Result<(), ModelError> {
     for (k, s) in f.sensors.iter().enumerate() {
         let idx = body.node_index(s).ok_or_else(|| {
             let names: Vec<&str> = body.nodes.iter().map(|n| n.name.as_str()).take(8).collect();
@@ -330,25 +414,24 @@ pub fn build_flex(
         })?;
         body.sensors.push(idx);
     }
-    // Geometric stiffening through the beam's foreshortening (eq. (10.9)):
-    // on by default for beams; nodal data and SID invariants carry no
-    // foreshortening data.
-    body.geometric_stiffening = match (f.geometric_stiffening, f.beam.is_some()) {
-        (Some(true), false) if body.invariants.is_some() => {
-            return Err(err(
-                format!("{fp}.geometric_stiffening"),
-                "expected false for SID invariants (they carry no foreshortening data, so the body is linear), found true",
-            ))
-        }
-        (Some(true), false) => {
-            return Err(err(
-                format!("{fp}.geometric_stiffening"),
-                "expected false for nodal data (geometric stiffening needs the foreshortening of a beam body), found true",
-            ))
-        }
-        (Some(v), true) => v,
-        (None, true) => true,
-        (_, false) => false,
-    };
-    Ok(body)
+    Ok(())
+}
+
+/// Geometric stiffening through the beam's foreshortening (eq. (10.9)):
+/// on by default for beams; nodal data and SID invariants carry no
+/// foreshortening data.
+fn geometric_stiffening(fp: &str, f: &FlexSpec, body: &FlexBody) -> Result<bool, ModelError> {
+    match (f.geometric_stiffening, f.beam.is_some()) {
+        (Some(true), false) if body.invariants.is_some() => Err(err(
+            format!("{fp}.geometric_stiffening"),
+            "expected false for SID invariants (they carry no foreshortening data, so the body is linear), found true",
+        )),
+        (Some(true), false) => Err(err(
+            format!("{fp}.geometric_stiffening"),
+            "expected false for nodal data (geometric stiffening needs the foreshortening of a beam body), found true",
+        )),
+        (Some(v), true) => Ok(v),
+        (None, true) => Ok(true),
+        (_, false) => Ok(false),
+    }
 }
