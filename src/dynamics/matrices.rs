@@ -11,8 +11,8 @@ use super::state::{Inputs, StateLayout};
 use super::workspace::Workspace;
 use crate::hinge::hinge_deflection;
 use crate::math::skew;
-use crate::model::Model;
-use nalgebra::{DMatrix, DVector};
+use crate::model::{Body, Model};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 /// The matrices and force vectors of the equations of motion at one state.
 #[derive(Debug, Clone)]
@@ -37,6 +37,15 @@ pub struct GlobalMatrices {
     pub omega_dot: DVector<f64>,
 }
 
+/// The stiffness, damping, deflection and external-force terms, summed
+/// body by body (parents first).
+struct ForceTerms {
+    k: DMatrix<f64>,
+    d: DMatrix<f64>,
+    defl: DVector<f64>,
+    q_ext: DVector<f64>,
+}
+
 /// Evaluates the global matrices at state `x` with `inputs`.
 /// (Allocates its result; not for the stepping path.)
 pub fn global_matrices(
@@ -51,105 +60,20 @@ pub fn global_matrices(
     let m = ws.mz.view((0, 0), (nu, nu)).into_owned();
     let b2 = -ws.mz.view((0, nu), (nu, nd)).into_owned();
     let b3 = -ws.mz.view((0, nu + nd), (nu, nd)).into_owned();
-    let mut g = DMatrix::zeros(nu, nu);
-    let mut b1 = DMatrix::zeros(nu, nd);
-    let om = &x[l.omega()];
-    for (i, dev) in model.devices.iter().enumerate() {
-        let dk = &ws.devices[i];
-        let hs = skew(&(dk.s_N * (dev.i_ws * om[i])));
-        let t = dk.t_N * (dev.i_ws * om[i]);
-        let (pw, sup): (&[nalgebra::Vector3<f64>], &[usize]) = match dev.node {
-            Some(k) => {
-                let s = ws.body_node_slot[dev.body][k];
-                (&ws.nw[s * nu..s * nu + nu], &ws.node_support[s])
-            }
-            None => (
-                &ws.w[dev.body * nu..dev.body * nu + nu],
-                &model.bodies[dev.body].support,
-            ),
-        };
-        for &a in sup {
-            let wa = pw[a];
-            for &b in sup {
-                g[(a, b)] -= wa.dot(&(hs * pw[b]));
-            }
-            b1[(a, i)] = -wa.dot(&t);
-        }
-    }
-    let mut k = DMatrix::zeros(nu, nu);
-    let mut d = DMatrix::zeros(nu, nu);
-    let mut defl = DVector::zeros(nu);
-    let mut q_ext = DVector::zeros(nu);
+    let (g, b1) = gyroscopic_matrices(model, ws, x);
+    let mut f = ForceTerms {
+        k: DMatrix::zeros(nu, nu),
+        d: DMatrix::zeros(nu, nu),
+        defl: DVector::zeros(nu),
+        q_ext: DVector::zeros(nu),
+    };
     let mut springs = DVector::zeros(nu);
     for (j, b) in model.bodies.iter().enumerate() {
-        let jt = &b.joint;
-        let mut dd = [0.0; crate::hinge::MAX_HINGE_SPEEDS];
-        hinge_deflection(jt, &x[b.q_offset..b.q_offset + jt.nq], &mut dd);
-        for kk in 0..jt.nu {
-            let idx = b.u_offset + kk;
-            k[(idx, idx)] = jt.stiffness[kk];
-            d[(idx, idx)] = jt.damping[kk];
-            defl[idx] = dd[kk];
-            if jt.actuated {
-                q_ext[idx] += inputs.tau[idx];
-            }
-        }
-        let bk = &ws.bodies[j];
-        let base = j * nu;
-        let fg = model.gravity * b.mass;
-        let (fo, to) = if b.external_load {
-            (bk.C_N_B * inputs.f_ext[j], bk.C_N_B * inputs.t_ext[j])
-        } else {
-            (nalgebra::Vector3::zeros(), nalgebra::Vector3::zeros())
-        };
-        for &a in &b.support {
-            q_ext[a] +=
-                ws.vc[base + a].dot(&fg) + ws.v[base + a].dot(&fo) + ws.w[base + a].dot(&to);
-        }
-        if let Some(f) = &b.flex {
-            // Modal stiffness and damping, eq. (10.8); gravity on the particles
-            // or, for a SID body, through its invariants.
-            let (qo, uo) = (f.q_offset, f.u_offset);
-            for m in 0..f.n_modes {
-                defl[uo + m] = x[qo + m];
-                for n in 0..f.n_modes {
-                    k[(uo + m, uo + n)] = f.stiffness[(m, n)];
-                    d[(uo + m, uo + n)] = f.damping[(m, n)];
-                }
-            }
-            let eta = &x[qo..qo + f.n_modes];
-            if let Some(inv) = &f.invariants {
-                // SID body (eq. (11.2)): Σ m_k (V_a + W_a × ρ_k)·g =
-                // V_a·(m g) + W_a·(c(η) × g), c(η) = c + Σ A_m η_m; modal
-                // rows Σ m_k (C Φ_k,m)·g = (C A_m)·g.
-                let mut c = inv.first_moment;
-                for m in 0..f.n_modes {
-                    c += inv.shape[m] * eta[m];
-                }
-                let c = bk.C_N_B * c;
-                let fgi = model.gravity * inv.mass;
-                for &a in &b.support {
-                    q_ext[a] +=
-                        ws.v[base + a].dot(&fgi) + ws.w[base + a].dot(&c.cross(&model.gravity));
-                }
-                for m in 0..f.n_modes {
-                    q_ext[uo + m] += (bk.C_N_B * inv.shape[m]).dot(&model.gravity);
-                }
-            }
-            for pt in &f.particles {
-                let rho = f.point_position(&pt.r_PB_B, &pt.phi, pt.fs.as_ref(), eta);
-                let rho = bk.C_N_B * rho;
-                let fgp = model.gravity * pt.mass;
-                for &a in &b.support {
-                    q_ext[a] += (ws.v[base + a] + ws.w[base + a].cross(&rho)).dot(&fgp);
-                }
-                for m in 0..f.n_modes {
-                    let shape = f.point_shape(&pt.phi, pt.fs.as_ref(), eta, m);
-                    q_ext[uo + m] += (bk.C_N_B * shape).dot(&fgp);
-                }
-            }
-        }
+        hinge_terms(b, x, inputs, &mut f);
+        rigid_loads(model, ws, j, inputs, &mut f.q_ext);
+        flexible_terms(model, ws, x, j, &mut f);
     }
+    let ForceTerms { k, d, defl, q_ext } = f;
     let u = DVector::from_column_slice(&x[l.u()]);
     springs -= &k * &defl + &d * &u;
     let gd = DVector::from_column_slice(&x[l.gamma_dot()]);
@@ -171,4 +95,121 @@ pub fn global_matrices(
         gamma_ddot: DVector::from_column_slice(&ws.zdot[nu..nu + nd]),
         omega_dot: DVector::from_column_slice(&ws.zdot[nu + nd..]),
     })
+}
+
+/// `G = −Σ_i W_iᵀ [h_s,i×] W_i` with `h_s = I_Ws Ω ŝ`, and
+/// `B_1[:, i] = −W_iᵀ I_Ws Ω_i t̂_i` (eq. (6.4)), `W_i` the partial angular
+/// velocities of the body or node carrying device `i`.
+fn gyroscopic_matrices(model: &Model, ws: &Workspace, x: &[f64]) -> (DMatrix<f64>, DMatrix<f64>) {
+    let l = ws.layout;
+    let (nu, nd) = (l.nu, l.nd);
+    let mut g = DMatrix::zeros(nu, nu);
+    let mut b1 = DMatrix::zeros(nu, nd);
+    let om = &x[l.omega()];
+    for (i, dev) in model.devices.iter().enumerate() {
+        let dk = &ws.devices[i];
+        let hs = skew(&(dk.s_N * (dev.i_ws * om[i])));
+        let t = dk.t_N * (dev.i_ws * om[i]);
+        let (pw, sup): (&[Vector3<f64>], &[usize]) = match dev.node {
+            Some(k) => {
+                let s = ws.body_node_slot[dev.body][k];
+                (&ws.nw[s * nu..s * nu + nu], &ws.node_support[s])
+            }
+            None => (
+                &ws.w[dev.body * nu..dev.body * nu + nu],
+                &model.bodies[dev.body].support,
+            ),
+        };
+        for &a in sup {
+            let wa = pw[a];
+            for &b in sup {
+                g[(a, b)] -= wa.dot(&(hs * pw[b]));
+            }
+            b1[(a, i)] = -wa.dot(&t);
+        }
+    }
+    (g, b1)
+}
+
+/// The hinge of body `b`: spring stiffness, damping and deflection `δ` and
+/// the actuator torques (eq. (3.4)–(3.5)).
+fn hinge_terms(b: &Body, x: &[f64], inputs: &Inputs, f: &mut ForceTerms) {
+    let jt = &b.joint;
+    let mut dd = [0.0; crate::hinge::MAX_HINGE_SPEEDS];
+    hinge_deflection(jt, &x[b.q_offset..b.q_offset + jt.nq], &mut dd);
+    for kk in 0..jt.nu {
+        let idx = b.u_offset + kk;
+        f.k[(idx, idx)] = jt.stiffness[kk];
+        f.d[(idx, idx)] = jt.damping[kk];
+        f.defl[idx] = dd[kk];
+        if jt.actuated {
+            f.q_ext[idx] += inputs.tau[idx];
+        }
+    }
+}
+
+/// Gravity on the rigid part of body `j` (at its centre of mass) and its
+/// external force and torque, projected on its partial velocities
+/// (eq. (6.4), `Q_ext`).
+fn rigid_loads(model: &Model, ws: &Workspace, j: usize, inputs: &Inputs, q_ext: &mut DVector<f64>) {
+    let b = &model.bodies[j];
+    let bk = &ws.bodies[j];
+    let base = j * ws.layout.nu;
+    let fg = model.gravity * b.mass;
+    let (fo, to) = if b.external_load {
+        (bk.C_N_B * inputs.f_ext[j], bk.C_N_B * inputs.t_ext[j])
+    } else {
+        (Vector3::zeros(), Vector3::zeros())
+    };
+    for &a in &b.support {
+        q_ext[a] += ws.vc[base + a].dot(&fg) + ws.v[base + a].dot(&fo) + ws.w[base + a].dot(&to);
+    }
+}
+
+/// Modal stiffness and damping of flexible body `j`, eq. (10.8); gravity
+/// on its particles or, for a SID body, through its invariants.
+fn flexible_terms(model: &Model, ws: &Workspace, x: &[f64], j: usize, ft: &mut ForceTerms) {
+    let b = &model.bodies[j];
+    let Some(f) = &b.flex else { return };
+    let bk = &ws.bodies[j];
+    let base = j * ws.layout.nu;
+    let q_ext = &mut ft.q_ext;
+    let (qo, uo) = (f.q_offset, f.u_offset);
+    for m in 0..f.n_modes {
+        ft.defl[uo + m] = x[qo + m];
+        for n in 0..f.n_modes {
+            ft.k[(uo + m, uo + n)] = f.stiffness[(m, n)];
+            ft.d[(uo + m, uo + n)] = f.damping[(m, n)];
+        }
+    }
+    let eta = &x[qo..qo + f.n_modes];
+    if let Some(inv) = &f.invariants {
+        // SID body (eq. (11.2)): Σ m_k (V_a + W_a × ρ_k)·g =
+        // V_a·(m g) + W_a·(c(η) × g), c(η) = c + Σ A_m η_m; modal
+        // rows Σ m_k (C Φ_k,m)·g = (C A_m)·g.
+        let mut c = inv.first_moment;
+        for m in 0..f.n_modes {
+            c += inv.shape[m] * eta[m];
+        }
+        let c = bk.C_N_B * c;
+        let fgi = model.gravity * inv.mass;
+        for &a in &b.support {
+            q_ext[a] += ws.v[base + a].dot(&fgi) + ws.w[base + a].dot(&c.cross(&model.gravity));
+        }
+        for m in 0..f.n_modes {
+            q_ext[uo + m] += (bk.C_N_B * inv.shape[m]).dot(&model.gravity);
+        }
+    }
+    for pt in &f.particles {
+        let rho = f.point_position(&pt.r_PB_B, &pt.phi, pt.fs.as_ref(), eta);
+        let rho = bk.C_N_B * rho;
+        let fgp = model.gravity * pt.mass;
+        for &a in &b.support {
+            q_ext[a] += (ws.v[base + a] + ws.w[base + a].cross(&rho)).dot(&fgp);
+        }
+        for m in 0..f.n_modes {
+            let shape = f.point_shape(&pt.phi, pt.fs.as_ref(), eta, m);
+            q_ext[uo + m] += (bk.C_N_B * shape).dot(&fgp);
+        }
+    }
 }
