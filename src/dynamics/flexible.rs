@@ -26,8 +26,7 @@ pub fn add_flexible_terms(model: &Model, ws: &mut Workspace, x: &[f64], j: usize
     }
     let nm = f.n_modes;
     let fu = f.u_offset;
-    let eta = &x[f.q_offset..f.q_offset + nm];
-    let eta_d = &x[l.nq + fu..l.nq + fu + nm];
+    let (eta, eta_d) = f.modal_state(x, l.nq);
     let bk = ws.bodies[j];
     let c = bk.C_N_B;
     let w = bk.omega_BN_N;
@@ -126,9 +125,8 @@ pub fn add_flexible_terms(model: &Model, ws: &mut Workspace, x: &[f64], j: usize
 
 /// `−K η − D η̇` on the modal rows (eq. (10.8)).
 fn add_modal_springs(f: &FlexBody, ws: &mut Workspace, x: &[f64]) {
-    let (nm, fu, nq) = (f.n_modes, f.u_offset, ws.layout.nq);
-    let eta = &x[f.q_offset..f.q_offset + nm];
-    let eta_d = &x[nq + fu..nq + fu + nm];
+    let (nm, fu) = (f.n_modes, f.u_offset);
+    let (eta, eta_d) = f.modal_state(x, ws.layout.nq);
     for m in 0..nm {
         let mut s = 0.0;
         for n in 0..nm {
@@ -155,8 +153,7 @@ fn add_invariant_terms(
     let f = body.flex.as_ref().expect("a flexible body");
     let nm = f.n_modes;
     let fu = f.u_offset;
-    let eta = &x[f.q_offset..f.q_offset + nm];
-    let eta_d = &x[l.nq + fu..l.nq + fu + nm];
+    let (eta, eta_d) = f.modal_state(x, l.nq);
     let bk = ws.bodies[j];
     let c = bk.C_N_B;
     let ct = c.transpose();

@@ -317,8 +317,7 @@ fn update_nodes(model: &Model, ws: &mut Workspace, x: &[f64], j: usize) {
     let nu = l.nu;
     let body = &model.bodies[j];
     let f = body.flex.as_ref().unwrap();
-    let eta = &x[f.q_offset..f.q_offset + f.n_modes];
-    let eta_d = &x[l.nq + f.u_offset..l.nq + f.u_offset + f.n_modes];
+    let (eta, eta_d) = f.modal_state(x, l.nq);
     let bk = ws.bodies[j];
     let c = bk.C_N_B;
     let base = j * nu;

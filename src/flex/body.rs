@@ -78,6 +78,18 @@ pub struct FlexBody {
 }
 
 impl FlexBody {
+    /// Its modal coordinates `η` and rates `η̇` within the state `x` of a
+    /// system with `nq` coordinates (contract §2: `x = [q, u, …]`, the modal
+    /// ones after the hinge ones in each).
+    #[inline]
+    pub fn modal_state<'a>(&self, x: &'a [f64], nq: usize) -> (&'a [f64], &'a [f64]) {
+        let (nm, fu) = (self.n_modes, self.u_offset);
+        (
+            &x[self.q_offset..self.q_offset + nm],
+            &x[nq + fu..nq + fu + nm],
+        )
+    }
+
     pub fn node_index(&self, name: &str) -> Option<usize> {
         self.nodes.iter().position(|n| n.name == name)
     }
