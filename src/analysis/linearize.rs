@@ -372,23 +372,9 @@ pub fn linearize_with_inputs(
     state: &State,
     inputs: &[(String, f64)],
 ) -> Result<StateSpace, String> {
-    let mut sim = Simulation::try_new(model.clone())?;
-    sim.state.t = state.t;
-    sim.state.x.copy_from_slice(&state.x);
-    let l = StateLayout::of(model);
-    for i in 0..l.nd {
-        sim.inputs.gamma_dot_cmd[i] = state.x[l.gamma_dot().start + i];
-        sim.inputs.omega_cmd[i] = state.x[l.omega().start + i];
-    }
     let table = VariableTable::new(model);
-    for (name, value) in inputs {
-        let var = table
-            .find(name)
-            .map(|i| table.variables[i].var)
-            .filter(|&v| variables::read_input(&sim, v).is_some())
-            .ok_or_else(|| format!("\"{name}\" is not an input of the model"))?;
-        variables::write_input(&mut sim, var, *value);
-    }
+    let sim = trimmed_simulation(model, state, &table, inputs)?;
+    let l = StateLayout::of(model);
     let inputs: Vec<Var> = table.inputs().map(|(_, v)| v.var).collect();
     let input_labels: Vec<String> = table.inputs().map(|(_, v)| v.name.clone()).collect();
     let outputs: Vec<Var> = table.outputs().map(|(_, v)| v.var).collect();
@@ -398,7 +384,6 @@ pub fn linearize_with_inputs(
         .map(|&v| variables::read_input(&sim, v).unwrap_or(0.0))
         .collect();
     let chart = TangentChart::new(model, &state.x);
-    let (n, ni, no) = (chart.n, inputs.len(), outputs.len());
     let full_labels = full_state_labels(model);
     let mut ev = Evaluator {
         sim,
@@ -409,9 +394,74 @@ pub fn linearize_with_inputs(
         xdot: vec![0.0; l.len()],
         w0: w0.clone(),
     };
+    let (_, y0) = ev.eval(&vec![0.0; ev.chart.n], &vec![0.0; ev.inputs.len()])?;
+    let j = jacobians(&mut ev, state)?;
+    let e = impulse_map(&mut ev, model, state)?;
+    // Eq. (12.4): the impulse-free state x̃ = x − E w.
+    let b_t = &j.a * &e + &j.b;
+    let d_t = &j.c * &e + &j.d;
+    Ok(StateSpace {
+        state_labels: ev.chart.labels.clone(),
+        input_labels,
+        output_labels,
+        a: j.a,
+        b: b_t,
+        c: j.c,
+        d: d_t,
+        e,
+        x0: state.x.clone(),
+        w0,
+        y0,
+        t0: state.t,
+        error_estimate: j.error_estimate,
+        full_state_labels: full_labels,
+    })
+}
+
+/// A simulation at `state`, its rate commands holding the state's gimbal
+/// rates and wheel speeds, with the named `inputs` (trim values) set.
+fn trimmed_simulation(
+    model: &Model,
+    state: &State,
+    table: &VariableTable,
+    inputs: &[(String, f64)],
+) -> Result<Simulation, String> {
+    let mut sim = Simulation::try_new(model.clone())?;
+    sim.state.t = state.t;
+    sim.state.x.copy_from_slice(&state.x);
+    let l = StateLayout::of(model);
+    for i in 0..l.nd {
+        sim.inputs.gamma_dot_cmd[i] = state.x[l.gamma_dot().start + i];
+        sim.inputs.omega_cmd[i] = state.x[l.omega().start + i];
+    }
+    for (name, value) in inputs {
+        let var = table
+            .find(name)
+            .map(|i| table.variables[i].var)
+            .filter(|&v| variables::read_input(&sim, v).is_some())
+            .ok_or_else(|| format!("\"{name}\" is not an input of the model"))?;
+        variables::write_input(&mut sim, var, *value);
+    }
+    Ok(sim)
+}
+
+/// The Jacobians of the tangent dynamics `f̃` and outputs `g` (before the
+/// impulse correction of eq. (12.4)), with the largest relative Richardson
+/// error estimate over the four.
+struct Jacobians {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    d: DMatrix<f64>,
+    error_estimate: f64,
+}
+
+/// Columns of (A; C) along the tangent directions, of (B; D) along the
+/// inputs: one Richardson estimate of [f̃; g] per direction (§12).
+fn jacobians(ev: &mut Evaluator, state: &State) -> Result<Jacobians, String> {
+    let (n, ni, no) = (ev.chart.n, ev.inputs.len(), ev.outputs.len());
     let zero_d = vec![0.0; n];
     let zero_w = vec![0.0; ni];
-    let (_, y0) = ev.eval(&zero_d, &zero_w)?;
     let mut a = DMatrix::zeros(n, n);
     let mut b = DMatrix::zeros(n, ni);
     let mut c = DMatrix::zeros(no, n);
@@ -428,11 +478,9 @@ pub fn linearize_with_inputs(
         }
         v
     };
-    // Columns of (A; C) along the tangent directions, of (B; D) along the
-    // inputs: one Richardson estimate of [f̃; g] per direction.
     for k in 0..n + ni {
         let state_dir = k < n;
-        let h = step_for(if state_dir { x_values[k] } else { w0[k - n] });
+        let h = step_for(if state_dir { x_values[k] } else { ev.w0[k - n] });
         let (r, r4) = richardson(
             |h| {
                 let perturbed = |v: f64| {
@@ -479,25 +527,12 @@ pub fn linearize_with_inputs(
         .zip(&scale)
         .map(|(e, s)| if *s > 0.0 { e / s } else { *e })
         .fold(0.0, f64::max);
-    let e = impulse_map(&mut ev, model, state)?;
-    // Eq. (12.4): the impulse-free state x̃ = x − E w.
-    let b_t = &a * &e + &b;
-    let d_t = &c * &e + &d;
-    Ok(StateSpace {
-        state_labels: ev.chart.labels.clone(),
-        input_labels,
-        output_labels,
+    Ok(Jacobians {
         a,
-        b: b_t,
+        b,
         c,
-        d: d_t,
-        e,
-        x0: state.x.clone(),
-        w0,
-        y0,
-        t0: state.t,
+        d,
         error_estimate,
-        full_state_labels: full_labels,
     })
 }
 
