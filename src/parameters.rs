@@ -9,7 +9,7 @@
 //! [`Model::from_spec`], which validates it again.
 
 use crate::model::schema::Formulation;
-use crate::model::schema::{BeamFileSpec, FlexSpec};
+use crate::model::schema::{BeamFileSpec, BodySpec, FlexSpec};
 use crate::model::{JointKind, Model, ModelFile};
 use crate::variables::{Causality, Var, VariableTable};
 
@@ -350,10 +350,244 @@ fn spring_units(speed_unit: &str) -> (&'static str, &'static str) {
     }
 }
 
+/// A key of a per-body (or per-device) list entry: `(owner, entry)`.
+type ListKey = fn(usize, usize) -> ParamKey;
+
+/// The vectors of a body, one parameter per entry: field, key, unit, entry
+/// labels and description (`{n}`: the body, `{ax}`: the label).
+const BODY_VECTORS: [(&str, ListKey, &str, [&str; 3], &str); 3] = [
+    (
+        "inertia",
+        ParamKey::BodyInertia,
+        "kg.m2",
+        ["xx", "yy", "zz"],
+        "Inertia I{ax} of {n} about its centre of mass, body frame",
+    ),
+    (
+        "inertia_products",
+        ParamKey::BodyInertiaProduct,
+        "kg.m2",
+        ["xy", "xz", "yz"],
+        "Inertia tensor element I{ax} of {n} (= -integral of {ax} dm)",
+    ),
+    (
+        "com",
+        ParamKey::BodyCom,
+        "m",
+        ["x", "y", "z"],
+        "Centre of mass of {n}, body-frame {ax}",
+    ),
+];
+
+/// A list of a hinge (see [`HINGE_LISTS`]).
+type HingeList = (
+    &'static str,
+    ListKey,
+    bool,
+    fn(&'static str) -> &'static str,
+    &'static str,
+);
+
+/// The lists of a hinge: field, key, whether per coordinate (else per
+/// speed), the unit from the coordinate's or speed's, and description
+/// (`{n}`: the body, `{k}`: the entry from 1, `{kind}`: the hinge kind).
+const HINGE_LISTS: [HingeList; 4] = [
+    (
+        "q0",
+        ParamKey::JointQ0,
+        true,
+        |u| u,
+        "Initial coordinate {k} of the {kind} hinge of {n}",
+    ),
+    (
+        "u0",
+        ParamKey::JointU0,
+        false,
+        |u| u,
+        "Initial speed {k} of the {kind} hinge of {n}",
+    ),
+    (
+        "stiffness",
+        ParamKey::JointStiffness,
+        false,
+        |u| spring_units(u).0,
+        "Spring stiffness on speed {k} of the hinge of {n}",
+    ),
+    (
+        "damping",
+        ParamKey::JointDamping,
+        false,
+        |u| spring_units(u).1,
+        "Damper constant on speed {k} of the hinge of {n}",
+    ),
+];
+
+/// The per-mode lists of a flexible body: field, key, unit, description
+/// (`{n}`: the body, `{k}`: the mode from 1).
+const MODE_LISTS: [(&str, ListKey, &str, &str); 3] = [
+    (
+        "eta0",
+        ParamKey::FlexEta0,
+        "1",
+        "Initial modal coordinate {k} of {n}",
+    ),
+    (
+        "eta_dot0",
+        ParamKey::FlexEtaDot0,
+        "1/s",
+        "Initial modal rate {k} of {n}",
+    ),
+    (
+        "damping_ratio",
+        ParamKey::FlexDampingRatio,
+        "1",
+        "Damping ratio of mode {k} of {n}",
+    ),
+];
+
+/// A scalar of a device: field, key, unit, description (`{n}`: the device).
+type DeviceScalar = (
+    &'static str,
+    fn(usize) -> ParamKey,
+    &'static str,
+    &'static str,
+);
+
+/// The initial state and mass of a device, before its inertias.
+const DEVICE_STATE: [DeviceScalar; 4] = [
+    (
+        "gamma0",
+        ParamKey::Gamma0,
+        "rad",
+        "Initial gimbal angle of {n}",
+    ),
+    (
+        "gamma_dot0",
+        ParamKey::GammaDot0,
+        "rad/s",
+        "Initial gimbal rate of {n} (0 for a locked gimbal)",
+    ),
+    (
+        "Omega0",
+        ParamKey::Omega0,
+        "rad/s",
+        "Initial wheel spin rate of {n} relative to its gimbal",
+    ),
+    (
+        "mass",
+        ParamKey::DeviceMass,
+        "kg",
+        "Mass of gimbal and rotor of {n}, lumped at its mounting point",
+    ),
+];
+
+/// What each of [`DEVICE_INERTIAS`] is.
+const DEVICE_INERTIA_MEANINGS: [&str; 5] = [
+    "Gimbal inertia about the spin axis",
+    "Gimbal inertia about the transverse axis",
+    "Gimbal inertia about the gimbal axis",
+    "Rotor inertia about the spin axis",
+    "Rotor inertia about a transverse axis",
+];
+
+/// The servo settings of a device, after its inertias.
+const DEVICE_SERVO: [DeviceScalar; 4] = [
+    (
+        "servo.gimbal_bandwidth",
+        ParamKey::GimbalBandwidth,
+        "rad/s",
+        "Gimbal rate loop bandwidth of {n} (servo drive)",
+    ),
+    (
+        "servo.wheel_bandwidth",
+        ParamKey::WheelBandwidth,
+        "rad/s",
+        "Wheel speed loop bandwidth of {n} (servo drive)",
+    ),
+    (
+        "servo.gimbal_torque_limit",
+        ParamKey::GimbalTorqueLimit,
+        "N.m",
+        "Gimbal motor torque limit of {n} (servo drive; INF: none)",
+    ),
+    (
+        "servo.wheel_torque_limit",
+        ParamKey::WheelTorqueLimit,
+        "N.m",
+        "Wheel motor torque limit of {n} (servo drive; INF: none)",
+    ),
+];
+
+/// The solver settings: name, key, unit, description.
+const SOLVER_PARAMETERS: [(&str, ParamKey, &str, &str); 5] = [
+    (
+        "solver.rtol",
+        ParamKey::SolverRtol,
+        "1",
+        "Relative tolerance of DOPRI5 (unused by RK4)",
+    ),
+    (
+        "solver.atol",
+        ParamKey::SolverAtol,
+        "1",
+        "Absolute tolerance of DOPRI5 (unused by RK4)",
+    ),
+    (
+        "solver.step",
+        ParamKey::SolverStep,
+        "s",
+        "RK4: the fixed internal step; DOPRI5: the first trial step",
+    ),
+    (
+        "solver.max_step",
+        ParamKey::SolverMaxStep,
+        "s",
+        "Largest internal step of DOPRI5 (unused by RK4)",
+    ),
+    (
+        "solver.formulation",
+        ParamKey::SolverFormulation,
+        "1",
+        "Formulation of the dynamics: 0 = global matrices, 1 = recursive O(n) (refused for a body \
+         given by SID invariants), 2 = auto (recursive from 16 rigid bodies, or with a \
+         flexible body, when it supports the model)",
+    ),
+];
+
+/// `template` with each `{name}` of `subs` replaced by its value.
+fn fill(template: &str, subs: &[(&str, &str)]) -> String {
+    let mut s = template.to_string();
+    for (name, value) in subs {
+        s = s.replace(&format!("{{{name}}}"), value);
+    }
+    s
+}
+
 /// The parameters of a specification, in a fixed order: bodies (file order),
 /// devices (file order), solver.
 pub fn parameters(spec: &ModelFile) -> Vec<Parameter> {
     let mut out = Vec::new();
+    for (b, body) in spec.bodies.iter().enumerate() {
+        body_parameters(&mut out, b, body);
+    }
+    for (d, dev) in spec.vscmgs.iter().enumerate() {
+        device_parameters(&mut out, d, &dev.name);
+    }
+    for (name, key, unit, description) in SOLVER_PARAMETERS {
+        out.push(Parameter {
+            name: name.into(),
+            key,
+            unit,
+            description: description.into(),
+        });
+    }
+    out
+}
+
+/// Body `b`'s parameters: mass, inertia, centre of mass, hinge lists, and
+/// for a flexible body its per-mode lists and beam properties.
+fn body_parameters(out: &mut Vec<Parameter>, b: usize, body: &BodySpec) {
+    let n = body.name.as_str();
     let mut push = |name: String, key, unit, description: String| {
         out.push(Parameter {
             name,
@@ -362,214 +596,86 @@ pub fn parameters(spec: &ModelFile) -> Vec<Parameter> {
             description,
         })
     };
-    let xyz = ["x", "y", "z"];
-    for (b, body) in spec.bodies.iter().enumerate() {
-        let n = &body.name;
-        push(
-            format!("{n}.mass"),
-            ParamKey::BodyMass(b),
-            "kg",
-            format!("Mass of {n} without its VSCMGs"),
-        );
-        for (k, ax) in ["xx", "yy", "zz"].iter().enumerate() {
+    push(
+        format!("{n}.mass"),
+        ParamKey::BodyMass(b),
+        "kg",
+        format!("Mass of {n} without its VSCMGs"),
+    );
+    for (field, key, unit, labels, what) in BODY_VECTORS {
+        for (k, ax) in labels.iter().enumerate() {
             push(
-                format!("{n}.inertia[{}]", k + 1),
-                ParamKey::BodyInertia(b, k),
-                "kg.m2",
-                format!("Inertia I{ax} of {n} about its centre of mass, body frame"),
-            );
-        }
-        for (k, ax) in ["xy", "xz", "yz"].iter().enumerate() {
-            push(
-                format!("{n}.inertia_products[{}]", k + 1),
-                ParamKey::BodyInertiaProduct(b, k),
-                "kg.m2",
-                format!("Inertia tensor element I{ax} of {n} (= -integral of {ax} dm)"),
-            );
-        }
-        for (k, ax) in xyz.iter().enumerate() {
-            push(
-                format!("{n}.com[{}]", k + 1),
-                ParamKey::BodyCom(b, k),
-                "m",
-                format!("Centre of mass of {n}, body-frame {ax}"),
-            );
-        }
-        let kind = body.joint.kind;
-        let kind_name = format!("{kind:?}").to_lowercase();
-        let (qu, uu) = coord_units(kind);
-        for (k, unit) in qu.iter().enumerate() {
-            push(
-                format!("{n}.joint.q0[{}]", k + 1),
-                ParamKey::JointQ0(b, k),
+                format!("{n}.{field}[{}]", k + 1),
+                key(b, k),
                 unit,
-                format!(
-                    "Initial coordinate {} of the {kind_name} hinge of {n}",
-                    k + 1
-                ),
+                fill(what, &[("ax", ax), ("n", n)]),
             );
-        }
-        for (k, unit) in uu.iter().enumerate() {
-            push(
-                format!("{n}.joint.u0[{}]", k + 1),
-                ParamKey::JointU0(b, k),
-                unit,
-                format!("Initial speed {} of the {kind_name} hinge of {n}", k + 1),
-            );
-        }
-        for (k, unit) in uu.iter().enumerate() {
-            push(
-                format!("{n}.joint.stiffness[{}]", k + 1),
-                ParamKey::JointStiffness(b, k),
-                spring_units(unit).0,
-                format!("Spring stiffness on speed {} of the hinge of {n}", k + 1),
-            );
-        }
-        for (k, unit) in uu.iter().enumerate() {
-            push(
-                format!("{n}.joint.damping[{}]", k + 1),
-                ParamKey::JointDamping(b, k),
-                spring_units(unit).1,
-                format!("Damper constant on speed {} of the hinge of {n}", k + 1),
-            );
-        }
-        let Some(f) = &body.flex else { continue };
-        let Some(nm) = spec_modes(f) else { continue };
-        for k in 0..nm {
-            push(
-                format!("{n}.flex.eta0[{}]", k + 1),
-                ParamKey::FlexEta0(b, k),
-                "1",
-                format!("Initial modal coordinate {} of {n}", k + 1),
-            );
-        }
-        for k in 0..nm {
-            push(
-                format!("{n}.flex.eta_dot0[{}]", k + 1),
-                ParamKey::FlexEtaDot0(b, k),
-                "1/s",
-                format!("Initial modal rate {} of {n}", k + 1),
-            );
-        }
-        for k in 0..nm {
-            push(
-                format!("{n}.flex.damping_ratio[{}]", k + 1),
-                ParamKey::FlexDampingRatio(b, k),
-                "1",
-                format!("Damping ratio of mode {} of {n}", k + 1),
-            );
-        }
-        if f.beam.is_some() {
-            for (k, (name, unit, what)) in BEAM_PROPERTIES.iter().enumerate() {
-                push(
-                    format!("{n}.flex.beam.{name}"),
-                    ParamKey::BeamProperty(b, k),
-                    unit,
-                    format!("{what} of the beam of {n} (the modes are regenerated)"),
-                );
-            }
         }
     }
-    for (d, dev) in spec.vscmgs.iter().enumerate() {
-        let n = &dev.name;
-        push(
-            format!("{n}.gamma0"),
-            ParamKey::Gamma0(d),
-            "rad",
-            format!("Initial gimbal angle of {n}"),
-        );
-        push(
-            format!("{n}.gamma_dot0"),
-            ParamKey::GammaDot0(d),
-            "rad/s",
-            format!("Initial gimbal rate of {n} (0 for a locked gimbal)"),
-        );
-        push(
-            format!("{n}.Omega0"),
-            ParamKey::Omega0(d),
-            "rad/s",
-            format!("Initial wheel spin rate of {n} relative to its gimbal"),
-        );
-        push(
-            format!("{n}.mass"),
-            ParamKey::DeviceMass(d),
-            "kg",
-            format!("Mass of gimbal and rotor of {n}, lumped at its mounting point"),
-        );
-        let what = [
-            "Gimbal inertia about the spin axis",
-            "Gimbal inertia about the transverse axis",
-            "Gimbal inertia about the gimbal axis",
-            "Rotor inertia about the spin axis",
-            "Rotor inertia about a transverse axis",
-        ];
-        for (k, name) in DEVICE_INERTIAS.iter().enumerate() {
+    let kind = format!("{:?}", body.joint.kind).to_lowercase();
+    let (qu, uu) = coord_units(body.joint.kind);
+    for (field, key, per_coordinate, unit_of, what) in HINGE_LISTS {
+        let units = if per_coordinate { qu } else { uu };
+        for (k, unit) in units.iter().enumerate() {
+            let k1 = (k + 1).to_string();
             push(
-                format!("{n}.{name}"),
-                ParamKey::DeviceInertia(d, k),
-                "kg.m2",
-                format!("{} of {n}", what[k]),
+                format!("{n}.joint.{field}[{k1}]"),
+                key(b, k),
+                unit_of(unit),
+                fill(what, &[("k", &k1), ("kind", &kind), ("n", n)]),
             );
         }
-        push(
-            format!("{n}.servo.gimbal_bandwidth"),
-            ParamKey::GimbalBandwidth(d),
-            "rad/s",
-            format!("Gimbal rate loop bandwidth of {n} (servo drive)"),
-        );
-        push(
-            format!("{n}.servo.wheel_bandwidth"),
-            ParamKey::WheelBandwidth(d),
-            "rad/s",
-            format!("Wheel speed loop bandwidth of {n} (servo drive)"),
-        );
-        push(
-            format!("{n}.servo.gimbal_torque_limit"),
-            ParamKey::GimbalTorqueLimit(d),
-            "N.m",
-            format!("Gimbal motor torque limit of {n} (servo drive; INF: none)"),
-        );
-        push(
-            format!("{n}.servo.wheel_torque_limit"),
-            ParamKey::WheelTorqueLimit(d),
-            "N.m",
-            format!("Wheel motor torque limit of {n} (servo drive; INF: none)"),
-        );
     }
-    push(
-        "solver.rtol".into(),
-        ParamKey::SolverRtol,
-        "1",
-        "Relative tolerance of DOPRI5 (unused by RK4)".into(),
-    );
-    push(
-        "solver.atol".into(),
-        ParamKey::SolverAtol,
-        "1",
-        "Absolute tolerance of DOPRI5 (unused by RK4)".into(),
-    );
-    push(
-        "solver.step".into(),
-        ParamKey::SolverStep,
-        "s",
-        "RK4: the fixed internal step; DOPRI5: the first trial step".into(),
-    );
-    push(
-        "solver.max_step".into(),
-        ParamKey::SolverMaxStep,
-        "s",
-        "Largest internal step of DOPRI5 (unused by RK4)".into(),
-    );
-    push(
-        "solver.formulation".into(),
-        ParamKey::SolverFormulation,
-        "1",
-        "Formulation of the dynamics: 0 = global matrices, 1 = recursive O(n) (refused for a body \
-         given by SID invariants), 2 = auto (recursive from 16 rigid bodies, or with a \
-         flexible body, when it supports the model)"
-            .into(),
-    );
-    out
+    let Some(f) = &body.flex else { return };
+    let Some(nm) = spec_modes(f) else { return };
+    for (field, key, unit, what) in MODE_LISTS {
+        for k in 0..nm {
+            let k1 = (k + 1).to_string();
+            push(
+                format!("{n}.flex.{field}[{k1}]"),
+                key(b, k),
+                unit,
+                fill(what, &[("k", &k1), ("n", n)]),
+            );
+        }
+    }
+    if f.beam.is_some() {
+        for (k, (name, unit, what)) in BEAM_PROPERTIES.iter().enumerate() {
+            push(
+                format!("{n}.flex.beam.{name}"),
+                ParamKey::BeamProperty(b, k),
+                unit,
+                format!("{what} of the beam of {n} (the modes are regenerated)"),
+            );
+        }
+    }
+}
+
+/// Device `d`'s (named `n`) parameters: initial state and mass, inertias,
+/// servo settings.
+fn device_parameters(out: &mut Vec<Parameter>, d: usize, n: &str) {
+    let scalar = |out: &mut Vec<Parameter>, (field, key, unit, what): DeviceScalar| {
+        out.push(Parameter {
+            name: format!("{n}.{field}"),
+            key: key(d),
+            unit,
+            description: fill(what, &[("n", n)]),
+        })
+    };
+    for row in DEVICE_STATE {
+        scalar(out, row);
+    }
+    for (k, name) in DEVICE_INERTIAS.iter().enumerate() {
+        out.push(Parameter {
+            name: format!("{n}.{name}"),
+            key: ParamKey::DeviceInertia(d, k),
+            unit: "kg.m2",
+            description: format!("{} of {n}", DEVICE_INERTIA_MEANINGS[k]),
+        });
+    }
+    for row in DEVICE_SERVO {
+        scalar(out, row);
+    }
 }
 
 /// String constants of the FMU (`causality="local"`, `variability="constant"`).
