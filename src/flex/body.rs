@@ -313,93 +313,19 @@ pub fn beam_body(spec: &BeamSpec) -> Result<(FlexBody, BeamFe, BeamModes), Strin
     let x = spec.axis.normalize();
     let y = spec.y_axis.normalize();
     let z = x.cross(&y);
-    let rot = Matrix3::from_columns(&[x, y, z]);
-    // Local DOFs of node k for mode m (node 0 clamped).
-    let local = |k: usize, m: usize| -> [f64; 6] {
-        if k == 0 {
-            return [0.0; 6];
-        }
-        let s = &modes.shapes;
-        let r0 = 6 * (k - 1);
-        let t = rot.transpose() * Vector3::new(s[(r0, m)], s[(r0 + 1, m)], s[(r0 + 2, m)]);
-        let r = rot.transpose() * Vector3::new(s[(r0 + 3, m)], s[(r0 + 4, m)], s[(r0 + 5, m)]);
-        [t.x, t.y, t.z, r.x, r.y, r.z]
-    };
-    let h = fe.element_length;
-    // Foreshortening, eq. (10.9): G(x)_mn = ∫_0^x (v_m' v_n' + w_m' w_n') dξ
-    // with the Hermite slopes (θz = v', θy = −w'), by 3-point Gauss per
-    // element (exact: the integrand is of degree 4).
-    let slopes = |e: usize, xi: f64| -> Vec<Vector3<f64>> {
-        (0..nm)
-            .map(|m| interpolate(&local(e, m), &local(e + 1, m), xi, h).1)
-            .collect()
-    };
-    let g_over = |e: usize, xi1: f64| -> DMatrix<f64> {
-        let mut g = DMatrix::zeros(nm, nm);
-        let r = (0.6f64).sqrt();
-        for (x, w) in [
-            (0.5 - 0.5 * r, 5.0 / 18.0),
-            (0.5, 8.0 / 18.0),
-            (0.5 + 0.5 * r, 5.0 / 18.0),
-        ] {
-            let sl = slopes(e, x * xi1);
-            for m in 0..nm {
-                for n in 0..nm {
-                    g[(m, n)] += w * xi1 * h * (sl[m].y * sl[n].y + sl[m].z * sl[n].z);
-                }
-            }
-        }
-        g
+    let shapes = BeamShapes {
+        modes: &modes,
+        rot: Matrix3::from_columns(&[x, y, z]),
+        h: fe.element_length,
+        nm,
     };
     let mut g_node = vec![DMatrix::zeros(nm, nm)];
     for e in 0..spec.n_elements {
-        let next = &g_node[e] + g_over(e, 1.0);
+        let next = &g_node[e] + shapes.foreshortening(e, 1.0);
         g_node.push(next);
     }
-    let mut particles = Vec::new();
-    for e in 0..spec.n_elements {
-        for &(xi, w) in &GAUSS4 {
-            let mut phi = Vec::with_capacity(nm);
-            let mut psi = Vec::with_capacity(nm);
-            for m in 0..nm {
-                let (d, r) = interpolate(&local(e, m), &local(e + 1, m), xi, h);
-                phi.push(rot * d);
-                psi.push(rot * r);
-            }
-            particles.push(Particle {
-                r_PB_B: spec.origin + x * ((e as f64 + xi) * h),
-                mass: spec.mass_per_length * h * w,
-                I_B: x * x.transpose() * (spec.polar_inertia_per_length * h * w),
-                phi,
-                psi,
-                fs: Some(&g_node[e] + g_over(e, xi)),
-            });
-        }
-    }
-    let n_nodes = spec.n_elements + 1;
-    let mut nodes = Vec::with_capacity(n_nodes + 2);
-    for k in 0..n_nodes {
-        let mut phi = Vec::with_capacity(nm);
-        let mut psi = Vec::with_capacity(nm);
-        for m in 0..nm {
-            let l = local(k, m);
-            phi.push(rot * Vector3::new(l[0], l[1], l[2]));
-            psi.push(rot * Vector3::new(l[3], l[4], l[5]));
-        }
-        nodes.push(FlexNode {
-            name: format!("n{k}"),
-            r_NB_B: fe.nodes[k],
-            phi,
-            psi,
-            fs: Some(g_node[k].clone()),
-        });
-    }
-    let mut root = nodes[0].clone();
-    root.name = "root".into();
-    let mut tip = nodes[n_nodes - 1].clone();
-    tip.name = "tip".into();
-    nodes.push(root);
-    nodes.push(tip);
+    let particles = shapes.particles(spec, &x, &g_node);
+    let nodes = shapes.nodes(&fe, &g_node);
     let stiffness = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
         nm,
         modes.omega.iter().map(|w| w * w),
@@ -408,6 +334,125 @@ pub fn beam_body(spec: &BeamSpec) -> Result<(FlexBody, BeamFe, BeamModes), Strin
     body.geometric_stiffening = true;
     body.fs_axis = x;
     Ok((body, fe, modes))
+}
+
+/// The clamped modes of a beam in the body frame, interpolated along its
+/// elements (docs/beam.md; docs/derivation.md §10).
+struct BeamShapes<'a> {
+    modes: &'a BeamModes,
+    /// Beam axes (columns `x`, `y`, `z`) in the body frame.
+    rot: Matrix3<f64>,
+    /// Element length.
+    h: f64,
+    nm: usize,
+}
+
+impl BeamShapes<'_> {
+    /// Local DOFs of node k for mode m (node 0 clamped).
+    fn local(&self, k: usize, m: usize) -> [f64; 6] {
+        if k == 0 {
+            return [0.0; 6];
+        }
+        let s = &self.modes.shapes;
+        let rot = self.rot;
+        let r0 = 6 * (k - 1);
+        let t = rot.transpose() * Vector3::new(s[(r0, m)], s[(r0 + 1, m)], s[(r0 + 2, m)]);
+        let r = rot.transpose() * Vector3::new(s[(r0 + 3, m)], s[(r0 + 4, m)], s[(r0 + 5, m)]);
+        [t.x, t.y, t.z, r.x, r.y, r.z]
+    }
+
+    /// Hermite slopes of every mode at `xi` along element `e`.
+    fn slopes(&self, e: usize, xi: f64) -> Vec<Vector3<f64>> {
+        (0..self.nm)
+            .map(|m| interpolate(&self.local(e, m), &self.local(e + 1, m), xi, self.h).1)
+            .collect()
+    }
+
+    /// Foreshortening, eq. (10.9): G(x)_mn = ∫ (v_m' v_n' + w_m' w_n') dξ over
+    /// element `e` from its start to `xi1` (a fraction of it), with the
+    /// Hermite slopes (θz = v', θy = −w'), by 3-point Gauss (exact: the
+    /// integrand is of degree 4).
+    fn foreshortening(&self, e: usize, xi1: f64) -> DMatrix<f64> {
+        let (nm, h) = (self.nm, self.h);
+        let mut g = DMatrix::zeros(nm, nm);
+        let r = (0.6f64).sqrt();
+        for (x, w) in [
+            (0.5 - 0.5 * r, 5.0 / 18.0),
+            (0.5, 8.0 / 18.0),
+            (0.5 + 0.5 * r, 5.0 / 18.0),
+        ] {
+            let sl = self.slopes(e, x * xi1);
+            for m in 0..nm {
+                for n in 0..nm {
+                    g[(m, n)] += w * xi1 * h * (sl[m].y * sl[n].y + sl[m].z * sl[n].z);
+                }
+            }
+        }
+        g
+    }
+
+    /// Particles at the 4 Gauss points of every element, carrying the
+    /// beam's mass and polar inertia (`x` the beam axis, `g_node` the
+    /// foreshortening at the nodes).
+    fn particles(
+        &self,
+        spec: &BeamSpec,
+        x: &Vector3<f64>,
+        g_node: &[DMatrix<f64>],
+    ) -> Vec<Particle> {
+        let (nm, h, rot) = (self.nm, self.h, self.rot);
+        let mut particles = Vec::new();
+        for e in 0..spec.n_elements {
+            for &(xi, w) in &GAUSS4 {
+                let mut phi = Vec::with_capacity(nm);
+                let mut psi = Vec::with_capacity(nm);
+                for m in 0..nm {
+                    let (d, r) = interpolate(&self.local(e, m), &self.local(e + 1, m), xi, h);
+                    phi.push(rot * d);
+                    psi.push(rot * r);
+                }
+                particles.push(Particle {
+                    r_PB_B: spec.origin + x * ((e as f64 + xi) * h),
+                    mass: spec.mass_per_length * h * w,
+                    I_B: x * x.transpose() * (spec.polar_inertia_per_length * h * w),
+                    phi,
+                    psi,
+                    fs: Some(&g_node[e] + self.foreshortening(e, xi)),
+                });
+            }
+        }
+        particles
+    }
+
+    /// The FE nodes `n0` … `n<N>`, then copies named `root` and `tip`.
+    fn nodes(&self, fe: &BeamFe, g_node: &[DMatrix<f64>]) -> Vec<FlexNode> {
+        let (nm, rot) = (self.nm, self.rot);
+        let n_nodes = g_node.len();
+        let mut nodes = Vec::with_capacity(n_nodes + 2);
+        for k in 0..n_nodes {
+            let mut phi = Vec::with_capacity(nm);
+            let mut psi = Vec::with_capacity(nm);
+            for m in 0..nm {
+                let l = self.local(k, m);
+                phi.push(rot * Vector3::new(l[0], l[1], l[2]));
+                psi.push(rot * Vector3::new(l[3], l[4], l[5]));
+            }
+            nodes.push(FlexNode {
+                name: format!("n{k}"),
+                r_NB_B: fe.nodes[k],
+                phi,
+                psi,
+                fs: Some(g_node[k].clone()),
+            });
+        }
+        let mut root = nodes[0].clone();
+        root.name = "root".into();
+        let mut tip = nodes[n_nodes - 1].clone();
+        tip.name = "tip".into();
+        nodes.push(root);
+        nodes.push(tip);
+        nodes
+    }
 }
 
 #[cfg(test)]
