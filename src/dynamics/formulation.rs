@@ -6,21 +6,14 @@
 use super::forward::{accelerations, solve_free};
 use super::workspace::Workspace;
 use crate::model::{Channel, Model};
-use crate::system::{
-    DeviceMotion, DynamicsError, Formulation, Inputs, Motion, MotorTorques, StateLayout,
-};
+use crate::system::{DeviceMotion, Formulation, Inputs, Motion, MotorTorques, Solved, StateLayout};
 
 impl Formulation for Workspace {
     fn layout(&self) -> StateLayout {
         self.layout
     }
 
-    fn accelerations(
-        &mut self,
-        model: &Model,
-        x: &[f64],
-        inputs: &Inputs,
-    ) -> Result<(), DynamicsError> {
+    fn accelerations(&mut self, model: &Model, x: &[f64], inputs: &Inputs) -> Solved {
         accelerations(model, self, x, inputs)
     }
 
@@ -38,13 +31,7 @@ impl Formulation for Workspace {
 
     /// Assembles `M` at `x` (with the forces of `inputs`, unused), then
     /// solves `M_ff Δz_f = −M_fk Δz_k`, eq. (7.4).
-    fn impulse(
-        &mut self,
-        model: &Model,
-        x: &[f64],
-        inputs: &Inputs,
-        d_gamma_dot: &[f64],
-    ) -> Result<(), DynamicsError> {
+    fn impulse(&mut self, model: &Model, x: &[f64], inputs: &Inputs, jump: &[f64]) -> Solved {
         accelerations(model, self, x, inputs)?;
         let nu = self.layout.nu;
         for &k in &self.kinematic {
@@ -52,7 +39,7 @@ impl Formulation for Workspace {
         }
         for (i, d) in model.devices.iter().enumerate() {
             if d.gimbal == Channel::Prescribed {
-                self.zdot[nu + i] = d_gamma_dot[i];
+                self.zdot[nu + i] = jump[i];
             }
         }
         solve_free(self, false)

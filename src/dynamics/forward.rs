@@ -10,7 +10,7 @@ use super::workspace::Workspace;
 use crate::math::cholesky;
 use crate::model::{Channel, Model};
 use crate::system::drive::applied_torques;
-use crate::system::{DynamicsError, Inputs};
+use crate::system::{check_finite, DynamicsError, Inputs, Solved};
 
 /// Motor torques of the driven channels (torque and servo modes), eq. (5.8).
 pub fn motor_torques(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inputs) {
@@ -112,15 +112,8 @@ pub fn solve_assembled(model: &Model, ws: &mut Workspace) -> Result<(), Dynamics
 
 /// Kinematics, assembly and solve: afterwards `ws.zdot` holds `[u̇ | γ̈ | Ω̇]`
 /// and `ws.devices[i].u_g, u_s` the motor torques.
-pub fn accelerations(
-    model: &Model,
-    ws: &mut Workspace,
-    x: &[f64],
-    inputs: &Inputs,
-) -> Result<(), DynamicsError> {
-    if x.iter().any(|v| !v.is_finite()) {
-        return Err(DynamicsError::NonFinite);
-    }
+pub fn accelerations(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inputs) -> Solved {
+    check_finite(x)?;
     kinematics::update(model, ws, x);
     motor_torques(model, ws, x, inputs);
     mass_matrix(model, ws);

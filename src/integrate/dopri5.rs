@@ -77,14 +77,14 @@ impl Dopri5 {
         self.k1_valid = false;
     }
 
-    /// Integrates from `t0` to exactly `t1`, adapting the step.
+    /// Integrates from `t0` to exactly `t1`, adapting the step to `tol`.
     pub fn integrate<S: OdeSystem>(
         &mut self,
         sys: &mut S,
+        tol: &Tolerances,
         t0: f64,
         t1: f64,
         x: &mut [f64],
-        tol: &Tolerances,
     ) -> Result<(), StepError<S::Error>> {
         let n = x.len();
         let mut t = t0;

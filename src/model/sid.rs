@@ -138,18 +138,15 @@ fn nodes(path: &str, ns: &[SidNodeSpec], nm: usize) -> Result<Vec<FlexNode>, Mod
 pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
     let nm = s.shape_integral.len();
     let (inertia, rotary_inertia) = rigid_integrals(path, s)?;
-    let shape = shape_integrals(path, s, nm)?;
-    let position_shape = position_shapes(path, s, nm)?;
-    let shape_shape = shape_products(path, s, nm)?;
     let (rotary_shape, rotary_shape_shape) = rotary_shapes(path, s, nm)?;
     let inv = ModalInvariants::new(
         s.mass,
         Vector3::from(s.first_moment),
         inertia,
         rotary_inertia,
-        shape,
-        position_shape,
-        shape_shape,
+        shape_integrals(path, s, nm)?,
+        position_shapes(path, s, nm)?,
+        shape_products(path, s, nm)?,
         rotary_shape,
         rotary_shape_shape,
     );

@@ -22,20 +22,13 @@ use super::workspace::Workspace;
 use crate::hinge::{hinge_deflection, hinge_motion, MAX_HINGE_SPEEDS};
 use crate::model::Model;
 use crate::system::drive::applied_torques;
-use crate::system::{DynamicsError, Inputs, MotorTorques};
+use crate::system::{check_finite, DynamicsError, Inputs, MotorTorques, Solved};
 use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6};
 
 /// Forward dynamics: afterwards `ws.zdot` holds `[u̇ | γ̈ | Ω̇]` and
 /// `ws.devices[i]` the motor torques. Allocation-free.
-pub fn accelerations(
-    model: &Model,
-    ws: &mut Workspace,
-    x: &[f64],
-    inputs: &Inputs,
-) -> Result<(), DynamicsError> {
-    if x.iter().any(|v| !v.is_finite()) {
-        return Err(DynamicsError::NonFinite);
-    }
+pub fn accelerations(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inputs) -> Solved {
+    check_finite(x)?;
     solve(model, ws, x, Load::Forces(inputs))
 }
 

@@ -8,50 +8,37 @@ use super::load::Load;
 use super::observe::motion;
 use super::workspace::Workspace;
 use crate::model::Model;
-use crate::system::{DynamicsError, Formulation, Inputs, Motion, MotorTorques, StateLayout};
+use crate::system::{check_finite, Formulation, Inputs, Motion, MotorTorques, Solved, StateLayout};
 
 impl Formulation for Workspace {
-    fn layout(&self) -> StateLayout {
-        self.layout
-    }
-
-    fn accelerations(
-        &mut self,
-        model: &Model,
-        x: &[f64],
-        inputs: &Inputs,
-    ) -> Result<(), DynamicsError> {
-        accelerations(model, self, x, inputs)
-    }
-
     fn zdot(&self) -> &[f64] {
         &self.zdot
+    }
+
+    fn accelerations(&mut self, model: &Model, x: &[f64], inputs: &Inputs) -> Solved {
+        accelerations(model, self, x, inputs)
     }
 
     fn motor_torques(&self, i: usize) -> MotorTorques {
         self.devices[i]
     }
 
+    fn layout(&self) -> StateLayout {
+        self.layout
+    }
+
     /// The jump is the acceleration response to the prescribed gimbals'
     /// accelerations `Δγ̇` alone: `M_ff Δz_f = −M_fk Δz_k` is the forward
     /// dynamics with zero speeds (no velocity products) and no force.
-    fn impulse(
-        &mut self,
-        model: &Model,
-        x: &[f64],
-        _inputs: &Inputs,
-        d_gamma_dot: &[f64],
-    ) -> Result<(), DynamicsError> {
-        if x.iter().any(|v| !v.is_finite()) {
-            return Err(DynamicsError::NonFinite);
-        }
+    fn impulse(&mut self, model: &Model, x: &[f64], _inputs: &Inputs, jump: &[f64]) -> Solved {
+        check_finite(x)?;
         let l = self.layout;
         let mut still = std::mem::take(&mut self.x_still);
         still.copy_from_slice(x);
         still[l.u()].fill(0.0);
         still[l.gamma_dot()].fill(0.0);
         still[l.omega()].fill(0.0);
-        let result = solve(model, self, &still, Load::Impulse(d_gamma_dot));
+        let result = solve(model, self, &still, Load::Impulse(jump));
         self.x_still = still;
         result
     }

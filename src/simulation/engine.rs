@@ -5,7 +5,7 @@ use crate::dynamics;
 use crate::model::schema::Formulation as Choice;
 use crate::model::Model;
 use crate::recursive;
-use crate::system::{DynamicsError, Formulation, Inputs, Motion, MotorTorques, StateLayout};
+use crate::system::{Formulation, Inputs, Motion, MotorTorques, Solved, StateLayout};
 
 /// Rigid models with at least this many bodies run the recursive
 /// formulation under `formulation = "auto"` (the measured crossover of the
@@ -109,12 +109,7 @@ impl Formulation for Engine {
     fn layout(&self) -> StateLayout {
         self.as_dyn().layout()
     }
-    fn accelerations(
-        &mut self,
-        model: &Model,
-        x: &[f64],
-        inputs: &Inputs,
-    ) -> Result<(), DynamicsError> {
+    fn accelerations(&mut self, model: &Model, x: &[f64], inputs: &Inputs) -> Solved {
         self.as_dyn_mut().accelerations(model, x, inputs)
     }
     fn zdot(&self) -> &[f64] {
@@ -123,14 +118,8 @@ impl Formulation for Engine {
     fn motor_torques(&self, i: usize) -> MotorTorques {
         self.as_dyn().motor_torques(i)
     }
-    fn impulse(
-        &mut self,
-        model: &Model,
-        x: &[f64],
-        inputs: &Inputs,
-        d_gamma_dot: &[f64],
-    ) -> Result<(), DynamicsError> {
-        self.as_dyn_mut().impulse(model, x, inputs, d_gamma_dot)
+    fn impulse(&mut self, model: &Model, x: &[f64], inputs: &Inputs, jump: &[f64]) -> Solved {
+        self.as_dyn_mut().impulse(model, x, inputs, jump)
     }
     fn motion(&self, model: &Model, x: &[f64], out: &mut Motion) {
         self.as_dyn().motion(model, x, out)

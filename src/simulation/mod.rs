@@ -366,7 +366,7 @@ impl Simulation {
                     h_max: sol.max_step,
                     h_min: sol.min_step,
                 };
-                d.integrate(&mut sys, t0, t_end, &mut self.state.x, &tol)
+                d.integrate(&mut sys, &tol, t0, t_end, &mut self.state.x)
             }
         };
         match result {

@@ -26,3 +26,15 @@ impl fmt::Display for DynamicsError {
 }
 
 impl std::error::Error for DynamicsError {}
+
+/// The outcome of a solve that writes its results into a workspace.
+pub type Solved = Result<(), DynamicsError>;
+
+/// `Err(NonFinite)` when a state entry is NaN or infinite.
+pub fn check_finite(x: &[f64]) -> Solved {
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(DynamicsError::NonFinite)
+    }
+}

@@ -5,7 +5,7 @@
 //! [`Formulation`]; the simulation, the analyses and the agreement tests
 //! use them only through it.
 
-use super::error::DynamicsError;
+use super::error::Solved;
 use super::motion::{Motion, MotorTorques};
 use super::state::{state_derivative, Inputs, StateLayout};
 use crate::model::Model;
@@ -20,12 +20,7 @@ pub trait Formulation {
     /// holds the augmented accelerations `ż = [u̇ | γ̈ | Ω̇]` and
     /// [`Formulation::motor_torques`] the applied or required motor torques
     /// (docs/derivation.md (7.1)–(7.2)).
-    fn accelerations(
-        &mut self,
-        model: &Model,
-        x: &[f64],
-        inputs: &Inputs,
-    ) -> Result<(), DynamicsError>;
+    fn accelerations(&mut self, model: &Model, x: &[f64], inputs: &Inputs) -> Solved;
 
     /// The augmented accelerations (or, after [`Formulation::impulse`], the
     /// speed jumps) of the last call.
@@ -35,18 +30,12 @@ pub trait Formulation {
     fn motor_torques(&self, i: usize) -> MotorTorques;
 
     /// The jumps `Δz = [Δu | Δγ̇ | ΔΩ]` of the speeds when the rates of the
-    /// prescribed gimbals jump by `d_gamma_dot` (per device; zero for the
+    /// prescribed gimbals jump by `jump` (per device; zero for the
     /// others) at configuration `x` (the impulse does not depend on the
     /// speeds or on `inputs`), with no impulsive force on the free
     /// speeds: `M_ff Δz_f = −M_fk Δz_k` (docs/derivation.md (7.4)). The
     /// result is in [`Formulation::zdot`].
-    fn impulse(
-        &mut self,
-        model: &Model,
-        x: &[f64],
-        inputs: &Inputs,
-        d_gamma_dot: &[f64],
-    ) -> Result<(), DynamicsError>;
+    fn impulse(&mut self, model: &Model, x: &[f64], inputs: &Inputs, jump: &[f64]) -> Solved;
 
     /// The motion of every body and device frame at the state of the last
     /// [`Formulation::accelerations`] call, and the motor torques, into `out`.
@@ -61,7 +50,7 @@ pub fn derivative<F: Formulation + ?Sized>(
     inputs: &Inputs,
     x: &[f64],
     dx: &mut [f64],
-) -> Result<(), DynamicsError> {
+) -> Solved {
     f.accelerations(model, x, inputs)?;
     let f = &*f;
     state_derivative(

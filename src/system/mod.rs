@@ -12,7 +12,7 @@ pub mod motion;
 pub mod quantities;
 pub mod state;
 
-pub use error::DynamicsError;
+pub use error::{check_finite, DynamicsError, Solved};
 pub use formulation::{derivative, Formulation};
 pub use motion::{BodyMotion, DeviceMotion, Motion, MotorTorques};
 pub use quantities::{quantities_at, system_quantities, SystemQuantities};

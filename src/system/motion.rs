@@ -20,16 +20,20 @@ pub struct BodyMotion {
     pub omega_BN_N: Vector3<f64>,
 }
 
+impl BodyMotion {
+    /// At rest at the origin of N, aligned with it.
+    pub const REST: BodyMotion = BodyMotion {
+        q_N_B: [1.0, 0.0, 0.0, 0.0],
+        C_N_B: Matrix3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0),
+        r_BN_N: Vector3::new(0.0, 0.0, 0.0),
+        v_BN_N: Vector3::new(0.0, 0.0, 0.0),
+        omega_BN_N: Vector3::new(0.0, 0.0, 0.0),
+    };
+}
+
 impl Default for BodyMotion {
     fn default() -> Self {
-        let z = Vector3::zeros();
-        Self {
-            q_N_B: [1.0, 0.0, 0.0, 0.0],
-            C_N_B: Matrix3::identity(),
-            r_BN_N: z,
-            v_BN_N: z,
-            omega_BN_N: z,
-        }
+        Self::REST
     }
 }
 
