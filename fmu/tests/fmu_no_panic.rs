@@ -134,9 +134,9 @@ fn a_serialized_state_with_an_impossible_parameter_value_is_an_error() {
             (api.SerializeFMUstate)(inst.c, st, buf.as_mut_ptr(), size),
             fmi2OK
         );
-        // Magic, GUID length and text, three flag bytes, three times, the
+        // Magic, GUID length and text, two flag bytes, three times, the
         // parameter count, then the parameters.
-        let at = 8 + 8 + u.guid().len() + 3 + 3 * 8 + 8 + 8 * k;
+        let at = 8 + 8 + u.guid().len() + 2 + 3 * 8 + 8 + 8 * k;
         let code = f64::from_le_bytes(std::array::from_fn(|i| buf[at + i] as u8));
         assert_eq!(code, 2.0, "solver.formulation = auto");
         for (i, b) in 7.0f64.to_le_bytes().into_iter().enumerate() {
