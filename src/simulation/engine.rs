@@ -73,20 +73,6 @@ impl Engine {
             Engine::Recursive(_) => "recursive",
         }
     }
-
-    fn as_dyn(&self) -> &dyn Formulation {
-        match self {
-            Engine::Global(w) => w.as_ref(),
-            Engine::Recursive(w) => w.as_ref(),
-        }
-    }
-
-    fn as_dyn_mut(&mut self) -> &mut dyn Formulation {
-        match self {
-            Engine::Global(w) => w.as_mut(),
-            Engine::Recursive(w) => w.as_mut(),
-        }
-    }
 }
 
 /// The formulation a simulation of `model` uses (`"global"` or
@@ -105,23 +91,34 @@ pub fn formulation_for(model: &Model) -> Result<&'static str, recursive::Unsuppo
     Ok(if use_recursion { "recursive" } else { "global" })
 }
 
+/// Calls `$call` on the engine's workspace: a `match`, so that the
+/// integrator's derivative is monomorphised and inlined per formulation.
+macro_rules! dispatch {
+    ($engine:expr, $w:ident => $call:expr) => {
+        match $engine {
+            Engine::Global($w) => $call,
+            Engine::Recursive($w) => $call,
+        }
+    };
+}
+
 impl Formulation for Engine {
     fn layout(&self) -> StateLayout {
-        self.as_dyn().layout()
+        dispatch!(self, w => w.layout())
     }
     fn accelerations(&mut self, model: &Model, x: &[f64], inputs: &Inputs) -> Solved {
-        self.as_dyn_mut().accelerations(model, x, inputs)
+        dispatch!(self, w => w.accelerations(model, x, inputs))
     }
     fn zdot(&self) -> &[f64] {
-        self.as_dyn().zdot()
+        dispatch!(self, w => w.zdot())
     }
     fn motor_torques(&self, i: usize) -> MotorTorques {
-        self.as_dyn().motor_torques(i)
+        dispatch!(self, w => w.motor_torques(i))
     }
     fn impulse(&mut self, model: &Model, x: &[f64], inputs: &Inputs, jump: &[f64]) -> Solved {
-        self.as_dyn_mut().impulse(model, x, inputs, jump)
+        dispatch!(self, w => w.impulse(model, x, inputs, jump))
     }
     fn motion(&self, model: &Model, x: &[f64], out: &mut Motion) {
-        self.as_dyn().motion(model, x, out)
+        dispatch!(self, w => w.motion(model, x, out))
     }
 }
