@@ -130,13 +130,25 @@ fn run(cli: Cli) -> Result<(), String> {
                 dt_out,
                 inputs,
             };
-            let csv = simulate::run(m, &opts)?;
-            match output {
-                Some(p) => std::fs::write(&p, csv)
-                    .map_err(|e| format!("{}: cannot write: {e}", p.display()))?,
-                None => print!("{csv}"),
-            }
-            Ok(())
+            let file = model.as_deref().map_or_else(
+                || gyroflex::examples::BUILTIN_NAME.to_string(),
+                |p| p.display().to_string(),
+            );
+            let mut warn = |w: String| eprintln!("warning: {file}: {w}");
+            let done = match &output {
+                Some(p) => {
+                    let f = std::fs::File::create(p)
+                        .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+                    let mut w = std::io::BufWriter::new(f);
+                    simulate::run_to(m, &opts, &mut w, &mut warn)
+                }
+                None => {
+                    let stdout = std::io::stdout();
+                    let mut w = std::io::BufWriter::new(stdout.lock());
+                    simulate::run_to(m, &opts, &mut w, &mut warn)
+                }
+            };
+            done.map(|_| ()).map_err(|e| format!("{file}: {e}"))
         }
         Command::Build {
             model,

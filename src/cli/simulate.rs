@@ -1,9 +1,14 @@
-//! `gyroflex simulate`: integrate a model and write the outputs as CSV.
+//! `gyroflex simulate`: integrate a model and stream the outputs as CSV
+//! (docs/user-guide.md): one row per output time, written as it is
+//! computed, so memory does not grow with the run; on failure the rows
+//! before it stay, followed by a `# incomplete: …` line.
 
 use crate::csv::{write_row, InputTable};
-use crate::model::Model;
-use crate::simulation::Simulation;
-use crate::variables::VariableTable;
+use crate::integrate::MAX_STEPS_PER_CALL;
+use crate::model::{Method, Model};
+use crate::simulation::{likely_cause, SimError, Simulation, DRIFT_WARNING};
+use crate::variables::{Var, VariableTable};
+use std::io::Write;
 
 /// Options of one run.
 #[derive(Debug, Clone, Default)]
@@ -13,67 +18,204 @@ pub struct RunOptions {
     pub inputs: Option<InputTable>,
 }
 
+/// What a finished run wrote.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    pub rows: u64,
+    pub t_end: f64,
+}
+
 /// Output times `t0 + k·dt` up to and including `t_end` (a last sliver
 /// shorter than 1e-9·dt is merged).
 pub fn output_times(t0: f64, t_end: f64, dt: f64) -> Vec<f64> {
-    let mut ts = Vec::new();
-    let mut k = 0u64;
-    loop {
-        let t = t0 + k as f64 * dt;
-        if t >= t_end - 1e-9 * dt {
-            ts.push(t_end);
-            break;
-        }
-        ts.push(t);
-        k += 1;
-    }
-    ts
+    OutputTimes::new(t0, t_end, dt).collect()
 }
 
-/// Runs a simulation and returns the CSV text.
+/// The output times of [`output_times`], one at a time.
+#[derive(Debug, Clone)]
+struct OutputTimes {
+    t0: f64,
+    t_end: f64,
+    dt: f64,
+    k: u64,
+    done: bool,
+}
+
+impl OutputTimes {
+    fn new(t0: f64, t_end: f64, dt: f64) -> Self {
+        OutputTimes {
+            t0,
+            t_end,
+            dt,
+            k: 0,
+            done: false,
+        }
+    }
+}
+
+impl Iterator for OutputTimes {
+    type Item = f64;
+    fn next(&mut self) -> Option<f64> {
+        if self.done {
+            return None;
+        }
+        let t = self.t0 + self.k as f64 * self.dt;
+        self.k += 1;
+        if t >= self.t_end - 1e-9 * self.dt {
+            self.done = true;
+            return Some(self.t_end);
+        }
+        Some(t)
+    }
+}
+
+/// Runs a simulation and returns the CSV text (for tests and small runs;
+/// [`run_to`] streams).
 pub fn run(model: Model, opts: &RunOptions) -> Result<String, String> {
-    let table = VariableTable::new(&model);
+    let mut out = Vec::new();
+    run_to(model, opts, &mut out, &mut |_| {})?;
+    String::from_utf8(out).map_err(|e| e.to_string())
+}
+
+/// The span, output step and step count of a run, checked against the
+/// limits (docs/model-format.md, "Limits").
+fn checked_span(model: &Model, opts: &RunOptions) -> Result<(f64, f64, f64), String> {
     let t0 = model.simulation.t_start;
     let t_end = opts.t_end.unwrap_or(model.simulation.t_end);
     let dt = opts.dt_out.unwrap_or(model.simulation.dt_out);
-    if t_end.is_nan() || t_end <= t0 {
+    if !(t_end.is_finite() && t_end > t0) {
         return Err(format!(
-            "--t-end: expected a time > t_start = {t0}, found {t_end}"
+            "--t-end: expected a finite time > t_start = {t0}, found {t_end}"
         ));
     }
-    if dt.is_nan() || dt <= 0.0 {
+    if !(dt.is_finite() && dt > 0.0) {
         return Err(format!("--dt-out: expected a step > 0, found {dt}"));
     }
-    // Map input columns to variables.
-    let mut cols = Vec::new();
-    if let Some(inp) = &opts.inputs {
-        for name in &inp.names {
-            let idx = table
+    let limit = MAX_STEPS_PER_CALL as f64;
+    if (t_end - t0) / dt > limit {
+        return Err(format!(
+            "--dt-out: expected a step ≥ {:e} (at most {limit:e} output rows), found {dt}",
+            (t_end - t0) / limit
+        ));
+    }
+    let steps = (t_end - t0) / model.solver.step;
+    if model.solver.method == Method::Rk4 && steps > limit {
+        return Err(format!(
+            "solver.step: expected a step ≥ {:e} s (at most {limit:e} RK4 steps over {} s), found {:e}",
+            (t_end - t0) / limit,
+            t_end - t0,
+            model.solver.step
+        ));
+    }
+    Ok((t0, t_end, dt))
+}
+
+/// The model's input variables in the order of the input table's columns.
+fn input_columns(table: &VariableTable, inputs: Option<&InputTable>) -> Result<Vec<Var>, String> {
+    let Some(inp) = inputs else {
+        return Ok(Vec::new());
+    };
+    inp.names
+        .iter()
+        .map(|name| {
+            table
                 .inputs()
                 .find(|(_, v)| &v.name == name)
-                .map(|(i, _)| i)
+                .map(|(_, v)| v.var)
                 .ok_or_else(|| {
                     let known: Vec<&str> = table.inputs().map(|(_, v)| v.name.as_str()).collect();
                     format!(
                         "input column \"{name}\": expected one of the model's inputs [{}]",
                         known.join(", ")
                     )
-                })?;
-            cols.push(table.variables[idx].var);
-        }
-    }
-    let outputs: Vec<_> = table.outputs().map(|(_, v)| v.var).collect();
-    let mut text = String::from("time");
-    for (_, v) in table.outputs() {
-        text.push(',');
-        text.push_str(&v.name);
-    }
-    text.push('\n');
+                })
+        })
+        .collect()
+}
 
+/// A failure's message with its likely cause (the step against the fastest
+/// mode at the last good state).
+fn explained(sim: &Simulation, e: &SimError) -> String {
+    if e.is_integration_failure() {
+        format!("{e}; {}", likely_cause(&sim.model, sim.state()))
+    } else {
+        e.to_string()
+    }
+}
+
+/// Runs a simulation, writing the CSV to `out` row by row; `warn` receives
+/// the drift monitor's warnings. On failure the rows written stay, a last
+/// line `# incomplete: …` says why, and the error is returned.
+pub fn run_to(
+    model: Model,
+    opts: &RunOptions,
+    out: &mut dyn Write,
+    warn: &mut dyn FnMut(String),
+) -> Result<RunSummary, String> {
+    let (t0, t_end, dt) = checked_span(&model, opts)?;
+    let table = VariableTable::new(&model);
+    let cols = input_columns(&table, opts.inputs.as_ref())?;
+    let outputs: Vec<_> = table.outputs().map(|(_, v)| v.var).collect();
+    let io = |e: std::io::Error| format!("cannot write the output: {e}");
+    let mut line = String::from("time");
+    for (_, v) in table.outputs() {
+        line.push(',');
+        line.push_str(&v.name);
+    }
+    line.push('\n');
+    out.write_all(line.as_bytes()).map_err(io)?;
     let mut sim = Simulation::try_new(model)?;
     let rows: &[(f64, Vec<f64>)] = opts.inputs.as_ref().map_or(&[], |i| &i.rows);
     let mut next_row = 0;
-    let apply_due = |sim: &mut Simulation, next_row: &mut usize| -> Result<(), String> {
+    let mut vals = vec![0.0; outputs.len() + 1];
+    let mut written = 0u64;
+    for t_out in OutputTimes::new(t0, t_end, dt) {
+        let step = advance_with_inputs(&mut sim, &cols, rows, &mut next_row, t_out)
+            .and_then(|()| {
+                for d in sim.check_drift()?.into_iter().flatten() {
+                    warn(format!(
+                        "at t = {}: {} = {:.2e} exceeds {DRIFT_WARNING:e}: the integration is inaccurate; {}",
+                        sim.state().t,
+                        d.what.name(),
+                        d.value,
+                        likely_cause(&sim.model, sim.state())
+                    ));
+                }
+                Ok(())
+            });
+        if let Err(e) = step {
+            let msg = explained(&sim, &e);
+            let _ = writeln!(out, "# incomplete: {msg}");
+            let _ = out.flush();
+            return Err(msg);
+        }
+        let o = sim.evaluate().map_err(|e| e.to_string())?;
+        vals[0] = o.state().t;
+        for (k, &var) in outputs.iter().enumerate() {
+            vals[k + 1] = o.read(var);
+        }
+        line.clear();
+        write_row(&mut line, &vals);
+        out.write_all(line.as_bytes()).map_err(io)?;
+        written += 1;
+    }
+    out.flush().map_err(io)?;
+    Ok(RunSummary {
+        rows: written,
+        t_end,
+    })
+}
+
+/// Advances to `t_out` through the input rows due before it (each row's
+/// values take effect at its time).
+fn advance_with_inputs(
+    sim: &mut Simulation,
+    cols: &[Var],
+    rows: &[(f64, Vec<f64>)],
+    next_row: &mut usize,
+    t_out: f64,
+) -> Result<(), SimError> {
+    let apply_due = |sim: &mut Simulation, next_row: &mut usize| {
         let t = sim.state().t;
         while *next_row < rows.len() && rows[*next_row].0 <= t + 1e-12 * t.abs().max(1.0) {
             for (c, &var) in cols.iter().enumerate() {
@@ -81,29 +223,18 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<String, String> {
             }
             *next_row += 1;
         }
-        Ok(())
     };
-    let mut vals = vec![0.0; outputs.len() + 1];
-    for &t_out in &output_times(t0, t_end, dt) {
-        // Advance through input changes up to this output time.
-        loop {
-            apply_due(&mut sim, &mut next_row)?;
-            let t_next = match rows.get(next_row) {
-                Some((tr, _)) if *tr < t_out => *tr,
-                _ => t_out,
-            };
-            sim.advance_to(t_next).map_err(|e| e.to_string())?;
-            if t_next >= t_out {
-                break;
-            }
+    loop {
+        apply_due(sim, next_row);
+        let t_next = match rows.get(*next_row) {
+            Some((tr, _)) if *tr < t_out => *tr,
+            _ => t_out,
+        };
+        sim.advance_to(t_next)?;
+        if t_next >= t_out {
+            break;
         }
-        apply_due(&mut sim, &mut next_row)?;
-        let out = sim.evaluate().map_err(|e| e.to_string())?;
-        vals[0] = out.state().t;
-        for (k, &var) in outputs.iter().enumerate() {
-            vals[k + 1] = out.read(var);
-        }
-        write_row(&mut text, &vals);
     }
-    Ok(text)
+    apply_due(sim, next_row);
+    sim.inputs_changed()
 }

@@ -90,15 +90,28 @@ impl Dopri5 {
         let mut t = t0;
         if !self.k1_valid {
             sys.derivative(t, x, &mut self.k[0])
-                .map_err(StepError::Dynamics)?;
+                .map_err(|error| StepError::Dynamics { t, error })?;
             self.k1_valid = true;
         }
         let span = t1 - t0;
+        let mut steps = 0u64;
         while t1 - t > 1e-13 * span.abs().max(t1.abs()) {
             let mut h = self.h.min(tol.h_max).max(tol.h_min);
             let last = t + h >= t1 - 1e-13 * t1.abs().max(1.0);
             if last {
                 h = t1 - t;
+            }
+            // A step below the resolution of t, or a count that would never
+            // finish, is a failure, not a hang.
+            if t + h == t {
+                return Err(StepError::StepTooSmall { t, h });
+            }
+            steps += 1;
+            if steps > super::MAX_STEPS_PER_CALL {
+                return Err(StepError::TooManySteps {
+                    t,
+                    steps: steps as f64,
+                });
             }
             self.y.copy_from_slice(x);
             let (k1, rest) = self.k.split_at_mut(1);
@@ -112,32 +125,34 @@ impl Dopri5 {
                 yn[i] = y[i] + h * A21 * k1[i];
             }
             sys.derivative(t + C2 * h, yn, k2)
-                .map_err(StepError::Dynamics)?;
+                .map_err(|error| StepError::Dynamics { t, error })?;
             for i in 0..n {
                 yn[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
             }
             sys.derivative(t + C3 * h, yn, k3)
-                .map_err(StepError::Dynamics)?;
+                .map_err(|error| StepError::Dynamics { t, error })?;
             for i in 0..n {
                 yn[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
             }
             sys.derivative(t + C4 * h, yn, k4)
-                .map_err(StepError::Dynamics)?;
+                .map_err(|error| StepError::Dynamics { t, error })?;
             for i in 0..n {
                 yn[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
             }
             sys.derivative(t + C5 * h, yn, k5)
-                .map_err(StepError::Dynamics)?;
+                .map_err(|error| StepError::Dynamics { t, error })?;
             for i in 0..n {
                 yn[i] = y[i]
                     + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
             }
-            sys.derivative(t + h, yn, k6).map_err(StepError::Dynamics)?;
+            sys.derivative(t + h, yn, k6)
+                .map_err(|error| StepError::Dynamics { t, error })?;
             for i in 0..n {
                 yn[i] = y[i]
                     + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
             }
-            sys.derivative(t + h, yn, k7).map_err(StepError::Dynamics)?;
+            sys.derivative(t + h, yn, k7)
+                .map_err(|error| StepError::Dynamics { t, error })?;
             // Error estimate, RMS norm weighted by atol + rtol·max(|y|, |y_new|).
             let mut err2 = 0.0;
             for i in 0..n {
@@ -159,7 +174,7 @@ impl Dopri5 {
                 let changed = sys.project(x);
                 if changed {
                     sys.derivative(t, x, &mut self.k[0])
-                        .map_err(StepError::Dynamics)?;
+                        .map_err(|error| StepError::Dynamics { t, error })?;
                 } else {
                     self.k.swap(0, 6);
                 }

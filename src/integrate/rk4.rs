@@ -33,22 +33,22 @@ impl Rk4 {
     ) -> Result<(), StepError<S::Error>> {
         let n = x.len();
         sys.derivative(t, x, &mut self.k1)
-            .map_err(StepError::Dynamics)?;
+            .map_err(|error| StepError::Dynamics { t, error })?;
         for i in 0..n {
             self.tmp[i] = x[i] + 0.5 * h * self.k1[i];
         }
         sys.derivative(t + 0.5 * h, &self.tmp, &mut self.k2)
-            .map_err(StepError::Dynamics)?;
+            .map_err(|error| StepError::Dynamics { t, error })?;
         for i in 0..n {
             self.tmp[i] = x[i] + 0.5 * h * self.k2[i];
         }
         sys.derivative(t + 0.5 * h, &self.tmp, &mut self.k3)
-            .map_err(StepError::Dynamics)?;
+            .map_err(|error| StepError::Dynamics { t, error })?;
         for i in 0..n {
             self.tmp[i] = x[i] + h * self.k3[i];
         }
         sys.derivative(t + h, &self.tmp, &mut self.k4)
-            .map_err(StepError::Dynamics)?;
+            .map_err(|error| StepError::Dynamics { t, error })?;
         let h6 = h / 6.0;
         for i in 0..n {
             x[i] += h6 * (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]);
@@ -78,7 +78,11 @@ impl Rk4 {
             ratio.round().max(1.0)
         } else {
             ratio.ceil()
-        } as usize;
+        };
+        if n.is_nan() || n > super::MAX_STEPS_PER_CALL as f64 {
+            return Err(StepError::TooManySteps { t: t0, steps: n });
+        }
+        let n = n as usize;
         let h = span / n as f64;
         for k in 0..n {
             let t = t0 + k as f64 * h;

@@ -7,10 +7,14 @@
 //! at the current state if anything changed since the last evaluation, and
 //! borrows the simulation so that nothing can change while it is read.
 
+mod diagnose;
+mod drift;
 mod engine;
 mod outputs;
 mod snapshot;
 
+pub use diagnose::{fastest_rate, likely_cause};
+pub use drift::{Conserved, Drift, DriftMonitor, DRIFT_FAILURE, DRIFT_WARNING};
 pub use engine::{
     formulation_for, Engine, AUTO_RECURSIVE_MIN_BODIES, AUTO_RECURSIVE_MIN_FLEX_BODIES,
 };
@@ -29,29 +33,69 @@ use crate::system::{
 use crate::variables::{read_input, write_input, Var};
 use std::fmt;
 
-/// Why advancing the simulation failed.
+/// Why advancing the simulation failed; `t` is the start of the failing
+/// step (after a failure the state is back at the start of the interval).
 #[derive(Debug, Clone, PartialEq)]
 pub enum SimError {
     Dynamics {
         t: f64,
         error: DynamicsError,
     },
-    /// DOPRI5 could not meet the tolerance.
+    /// DOPRI5 could not meet the tolerance (or its step fell below the
+    /// resolution of `t`).
     ToleranceNotMet {
         t: f64,
         h: f64,
+    },
+    /// The interval needs more than `integrate::MAX_STEPS_PER_CALL` steps.
+    TooManySteps {
+        t: f64,
+        steps: f64,
+    },
+    /// The evaluation of the outputs at `t` failed.
+    Evaluation {
+        t: f64,
+        error: DynamicsError,
+    },
+    /// A conserved quantity drifted beyond [`DRIFT_FAILURE`].
+    Drift {
+        t: f64,
+        drift: Drift,
     },
 }
 
 impl fmt::Display for SimError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            SimError::Dynamics { t, error } => write!(f, "at t = {t}: {error}"),
+            SimError::Dynamics { t, error } => write!(f, "in the step from t = {t}: {error}"),
+            SimError::Evaluation { t, error } => write!(f, "at t = {t}: {error}"),
             SimError::ToleranceNotMet { t, h } => write!(
                 f,
                 "at t = {t}: the step fell to {h} s without meeting the solver tolerance"
             ),
+            SimError::TooManySteps { t, steps } => write!(
+                f,
+                "at t = {t}: the interval needs {steps:.3e} steps, more than the limit of {:.0e} (solver.step too short for the span)",
+                crate::integrate::MAX_STEPS_PER_CALL as f64
+            ),
+            SimError::Drift { t, drift } => write!(
+                f,
+                "at t = {t}: {} = {:.2e} exceeds {DRIFT_FAILURE:e}: the integration is not accurate",
+                drift.what.name(),
+                drift.value
+            ),
         }
+    }
+}
+
+impl SimError {
+    /// Whether a step against the fastest mode may explain the failure
+    /// (not a step-count limit).
+    pub fn is_integration_failure(&self) -> bool {
+        !matches!(
+            self,
+            SimError::TooManySteps { .. } | SimError::Evaluation { .. }
+        )
     }
 }
 
@@ -128,6 +172,7 @@ pub struct Simulation {
     quantities: SystemQuantities,
     /// Jumps of the prescribed gimbal rates (scratch of `inputs_changed`).
     gimbal_jump: Vec<f64>,
+    drift: DriftMonitor,
 }
 
 fn zero_quantities() -> SystemQuantities {
@@ -184,6 +229,7 @@ impl Simulation {
             inputs_pending: false,
             evaluated: false,
             quantities: zero_quantities(),
+            drift: DriftMonitor::default(),
         }
     }
 
@@ -203,6 +249,7 @@ impl Simulation {
     /// The state, to change it (the outputs are evaluated anew).
     pub fn state_mut(&mut self) -> &mut State {
         self.evaluated = false;
+        self.drift.restart();
         self.integrator.invalidate();
         &mut self.state
     }
@@ -274,6 +321,7 @@ impl Simulation {
         self.inputs_pending = s.inputs_pending;
         self.quat_norm_drift = s.quat_norm_drift;
         self.evaluated = false;
+        self.drift.restart();
         if let Integrator::Dopri5(d) = &mut self.integrator {
             d.h = s.step_size;
         }
@@ -312,7 +360,7 @@ impl Simulation {
         let (model, x) = (&self.model, &self.state.x);
         self.engine
             .impulse(model, x, &self.inputs, &self.gimbal_jump)
-            .map_err(|error| SimError::Dynamics { t, error })?;
+            .map_err(|error| SimError::Evaluation { t, error })?;
         // Δz = [Δu | Δγ̇ | ΔΩ] onto the speeds of the state (eq. (6.1)).
         let dz = self.engine.zdot();
         let x = &mut self.state.x;
@@ -369,6 +417,14 @@ impl Simulation {
                 d.integrate(&mut sys, &tol, t0, t_end, &mut self.state.x)
             }
         };
+        // A state that became non-finite in the last step fails here.
+        let result = result.and_then(|()| match self.state.x.iter().all(|v| v.is_finite()) {
+            true => Ok(()),
+            false => Err(StepError::Dynamics {
+                t: t_end,
+                error: DynamicsError::NonFinite,
+            }),
+        });
         match result {
             Ok(()) => {
                 self.state.t = t_end;
@@ -379,11 +435,34 @@ impl Simulation {
                 self.state.x.copy_from_slice(&self.rollback);
                 self.integrator.invalidate();
                 Err(match e {
-                    StepError::Dynamics(error) => SimError::Dynamics { t: t0, error },
+                    StepError::Dynamics { t, error } => SimError::Dynamics { t, error },
                     StepError::StepTooSmall { t, h } => SimError::ToleranceNotMet { t, h },
+                    StepError::TooManySteps { t, steps } => SimError::TooManySteps { t, steps },
                 })
             }
         }
+    }
+
+    /// The drift monitor at the current state (docs/reliability.md): the
+    /// drifts of the conserved quantities that crossed [`DRIFT_WARNING`] for
+    /// the first time (each is reported once per run), or an error when one
+    /// exceeds [`DRIFT_FAILURE`]. Call it at every output.
+    pub fn check_drift(&mut self) -> Result<[Option<Drift>; 2], SimError> {
+        let q = *self.evaluate()?.quantities();
+        let w = self.state.x[self.layout().w_motor()];
+        let seen = self.drift.observe(&self.model, &self.inputs, &q, w);
+        let mut new = [None, None];
+        for (k, d) in seen.into_iter().enumerate() {
+            let Some(d) = d else { continue };
+            if d.value > DRIFT_FAILURE {
+                let t = self.state.t;
+                return Err(SimError::Drift { t, drift: d });
+            }
+            if d.value > DRIFT_WARNING && self.drift.first_warning(d.what) {
+                new[k] = Some(d);
+            }
+        }
+        Ok(new)
     }
 
     /// Evaluates the formulation at the current state if it is not yet:
@@ -394,9 +473,23 @@ impl Simulation {
             let (model, x) = (&self.model, &self.state.x);
             self.engine
                 .accelerations(model, x, &self.inputs)
-                .map_err(|error| SimError::Dynamics { t, error })?;
+                .map_err(|error| SimError::Evaluation { t, error })?;
             self.engine.motion(model, x, &mut self.motion);
             self.quantities = system_quantities(model, &self.motion, x);
+            let q = &self.quantities;
+            let finite = self.engine.zdot().iter().all(|v| v.is_finite())
+                && self
+                    .motion
+                    .torques
+                    .iter()
+                    .all(|m| m.u_g.is_finite() && m.u_s.is_finite())
+                && q.h_N.iter().chain(q.p_N.iter()).all(|v| v.is_finite())
+                && q.kinetic.is_finite()
+                && q.potential.is_finite();
+            if !finite {
+                let error = DynamicsError::Overflow;
+                return Err(SimError::Evaluation { t, error });
+            }
             self.evaluated = true;
         }
         Ok(&self.quantities)
@@ -423,5 +516,6 @@ impl Simulation {
         self.quat_norm_drift = 0.0;
         self.inputs_pending = false;
         self.evaluated = false;
+        self.drift.restart();
     }
 }

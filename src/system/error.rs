@@ -11,6 +11,9 @@ pub enum DynamicsError {
     MassMatrixNotPositiveDefinite { pivot: usize },
     /// A state or input was NaN or infinite.
     NonFinite,
+    /// The evaluation overflowed: an acceleration, torque, momentum or
+    /// energy is not finite although the state is (values too large).
+    Overflow,
 }
 
 impl fmt::Display for DynamicsError {
@@ -21,6 +24,10 @@ impl fmt::Display for DynamicsError {
                 "the mass matrix is not positive definite (pivot {pivot}): singular configuration or non-physical parameters"
             ),
             DynamicsError::NonFinite => write!(f, "a state or input is not finite"),
+            DynamicsError::Overflow => write!(
+                f,
+                "the evaluation overflowed (an acceleration, torque, momentum or energy is not finite): a state or parameter is too large"
+            ),
         }
     }
 }

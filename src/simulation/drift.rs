@@ -1,0 +1,148 @@
+//! The drift monitor (docs/reliability.md, "Integration failures"): where
+//! the physics conserves them, the angular momentum about the system centre
+//! of mass and the energy balance `E − W_motor` are watched at every output,
+//! so that an integration that is stable but inaccurate (a step too long for
+//! a stiff spring, say) does not pass silently.
+
+use crate::model::Model;
+use crate::system::{Inputs, SystemQuantities};
+use nalgebra::Vector3;
+
+/// Relative drift from which a warning is given (once per quantity): far
+/// above the drift of the example models at their own solver settings
+/// (≤ 1e-7 over their runs, docs/reliability.md), far below a visibly wrong
+/// result.
+pub const DRIFT_WARNING: f64 = 1e-4;
+
+/// Relative drift at which the run fails: the result is no longer the
+/// model's motion.
+pub const DRIFT_FAILURE: f64 = 5e-2;
+
+/// Which conserved quantity drifted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Conserved {
+    /// `|H − H₀| / max |H|` (no external load acts).
+    AngularMomentum,
+    /// `|(E − W_motor) − (E₀ − W₀)| / max(|E₀ − W₀|, T, |W_motor|)` (no
+    /// external load, hinge actuator or damper acts).
+    EnergyBalance,
+}
+
+impl Conserved {
+    pub fn name(self) -> &'static str {
+        match self {
+            Conserved::AngularMomentum => "|ΔH|/|H|",
+            Conserved::EnergyBalance => "the energy balance |Δ(E − W_motor)|/E",
+        }
+    }
+}
+
+/// What the monitor saw at one output.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drift {
+    pub what: Conserved,
+    pub value: f64,
+}
+
+#[derive(Debug, Clone, Default)]
+struct Watch {
+    /// Still conserved (no load that changes it has acted yet).
+    on: bool,
+    warned: bool,
+    scale: f64,
+}
+
+/// Reference values and the state of the warnings of one run.
+#[derive(Debug, Clone, Default)]
+pub struct DriftMonitor {
+    started: bool,
+    h0: Vector3<f64>,
+    balance0: f64,
+    h: Watch,
+    e: Watch,
+}
+
+fn any_load(inputs: &Inputs) -> bool {
+    inputs
+        .f_ext
+        .iter()
+        .chain(&inputs.t_ext)
+        .any(|v| v != &Vector3::zeros())
+}
+
+/// No damper in the model (hinge dampers, modal damping).
+fn undamped(model: &Model) -> bool {
+    model.bodies.iter().all(|b| {
+        b.joint.damping.iter().all(|&c| c == 0.0)
+            && b.flex
+                .as_ref()
+                .is_none_or(|f| f.damping.iter().all(|&c| c == 0.0))
+    })
+}
+
+impl DriftMonitor {
+    /// Forgets the reference (a new run, or a state set from outside).
+    pub fn restart(&mut self) {
+        *self = DriftMonitor::default();
+    }
+
+    /// Updates the monitor with the quantities at one output and returns
+    /// the relative drift of each quantity still conserved.
+    pub fn observe(
+        &mut self,
+        model: &Model,
+        inputs: &Inputs,
+        q: &SystemQuantities,
+        w_motor: f64,
+    ) -> [Option<Drift>; 2] {
+        let balance = q.energy() - w_motor;
+        if !self.started {
+            self.started = true;
+            self.h0 = q.h_N;
+            self.balance0 = balance;
+            self.h = Watch {
+                on: true,
+                ..Watch::default()
+            };
+            self.e = Watch {
+                on: undamped(model),
+                ..Watch::default()
+            };
+        }
+        if any_load(inputs) {
+            self.h.on = false;
+            self.e.on = false;
+        }
+        if inputs.tau.iter().any(|&t| t != 0.0) {
+            self.e.on = false;
+        }
+        self.h.scale = self.h.scale.max(q.h_N.norm()).max(self.h0.norm());
+        self.e.scale = self
+            .e
+            .scale
+            .max(self.balance0.abs())
+            .max(q.kinetic.abs())
+            .max(w_motor.abs());
+        let dh = (q.h_N - self.h0).norm();
+        let de = (balance - self.balance0).abs();
+        let drift = |what, w: &Watch, d: f64| {
+            (w.on && w.scale > 1e-12).then(|| Drift {
+                what,
+                value: d / w.scale,
+            })
+        };
+        [
+            drift(Conserved::AngularMomentum, &self.h, dh),
+            drift(Conserved::EnergyBalance, &self.e, de),
+        ]
+    }
+
+    /// `true` the first time `what` exceeds [`DRIFT_WARNING`].
+    pub fn first_warning(&mut self, what: Conserved) -> bool {
+        let w = match what {
+            Conserved::AngularMomentum => &mut self.h,
+            Conserved::EnergyBalance => &mut self.e,
+        };
+        !std::mem::replace(&mut w.warned, true)
+    }
+}
