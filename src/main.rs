@@ -2,7 +2,9 @@
 //! them as FMI 2.0 co-simulation FMUs.
 
 use clap::{Parser, Subcommand};
-use gyroflex::cli::{build, check, invariants, linearize, load_model, matrices, modes, simulate};
+use gyroflex::cli::{
+    build, check, invariants, linearize, load_model, load_runnable_model, matrices, modes, simulate,
+};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -109,7 +111,7 @@ enum Command {
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         Command::Check { model } => {
-            let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
+            let m = load_runnable_model(model.as_deref())?;
             print!("{}", check::summary(&m));
             Ok(())
         }
@@ -120,7 +122,7 @@ fn run(cli: Cli) -> Result<(), String> {
             input,
             output,
         } => {
-            let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
+            let m = load_runnable_model(model.as_deref())?;
             let inputs = match input {
                 Some(p) => Some(gyroflex::csv::read_inputs(&p)?),
                 None => None,

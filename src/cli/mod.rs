@@ -18,3 +18,17 @@ pub fn load_model(path: Option<&Path>) -> Result<Model, ModelError> {
         None => crate::examples::builtin(),
     }
 }
+
+/// The model at `path` (or the built-in example), built and evaluated once
+/// at its initial state ([`crate::model::validate_runnable`]): what
+/// `check` and `simulate` load, so that `check` refuses what `simulate`
+/// would refuse at the start. The error is the one line `FILE: FIELD: …`.
+pub fn load_runnable_model(path: Option<&Path>) -> Result<Model, String> {
+    let model = load_model(path).map_err(|e| e.to_string())?;
+    let file = path.map_or_else(
+        || crate::examples::BUILTIN_NAME.to_string(),
+        |p| p.display().to_string(),
+    );
+    crate::model::validate_runnable(&model, &file).map_err(|e| e.to_string())?;
+    Ok(model)
+}

@@ -15,6 +15,7 @@ const CLAMP_TOL: f64 = 1e-9;
 /// stiffness from a frequency or given (eq. (10.8)).
 fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
     let nm = n.modes.len();
+    super::limits::flex_sizes(path, "modes", nm, n.nodes.len())?;
     if n.nodes.is_empty() {
         return Err(err(
             format!("{path}.nodes"),
@@ -24,7 +25,17 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
     let nn = n.nodes.len();
     let mut nodes = Vec::with_capacity(nn);
     let mut particles = Vec::with_capacity(nn);
+    let mut seen = std::collections::HashSet::with_capacity(nn);
     for k in 0..nn {
+        let name = &n.nodes[k].name;
+        let np = format!("{path}.nodes[{k}].name");
+        super::limits::name_length(&np, name)?;
+        if !seen.insert(name.as_str()) {
+            return Err(err(
+                np,
+                format!("expected a unique node name, found \"{name}\" twice"),
+            ));
+        }
         let (node, particle) = nodal_node(path, n, k)?;
         nodes.push(node);
         particles.push(particle);
@@ -41,17 +52,11 @@ fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
     Ok(body)
 }
 
-/// Node `k` of nodal data, and the particle it carries: unique name,
-/// finite position, mass `>= 0`, PSD rotary inertia, shapes.
+/// Node `k` of nodal data, and the particle it carries (its name checked
+/// by the caller): finite position, mass `>= 0`, PSD rotary inertia, shapes.
 fn nodal_node(path: &str, n: &NodalSpec, k: usize) -> Result<(FlexNode, Particle), ModelError> {
     let node = &n.nodes[k];
     let p = format!("{path}.nodes[{k}]");
-    if n.nodes[..k].iter().any(|o| o.name == node.name) {
-        return Err(err(
-            format!("{p}.name"),
-            format!("expected a unique node name, found \"{}\" twice", node.name),
-        ));
-    }
     check_finite(&format!("{p}.position"), &node.position)?;
     if node.mass.is_nan() || node.mass < 0.0 || !node.mass.is_finite() {
         return Err(err(
@@ -296,6 +301,7 @@ fn modal_source(fp: &str, f: &FlexSpec, r_hinge_B: &Vector3<f64>) -> Result<Flex
 /// A beam body from `[body.flex.beam]` at `bp` (docs/model-format.md;
 /// docs/beam.md): finite properties, unit and perpendicular axes.
 fn beam_source(bp: &str, b: &BeamFileSpec) -> Result<FlexBody, ModelError> {
+    super::limits::beam_sizes(bp, b.elements, b.modes)?;
     check_finite(
         bp,
         &[
@@ -399,9 +405,17 @@ fn initial_modal_state(fp: &str, f: &FlexSpec, body: &mut FlexBody) -> Result<()
     Ok(())
 }
 
-/// The nodes named as sensors, in order.
+/// The nodes named as sensors, in order, each once (a sensor's outputs
+/// are named after its node).
 fn sensors(fp: &str, f: &FlexSpec, body: &mut FlexBody) -> Result<(), ModelError> {
+    let mut seen = std::collections::HashMap::with_capacity(f.sensors.len());
     for (k, s) in f.sensors.iter().enumerate() {
+        if let Some(first) = seen.insert(s.as_str(), k) {
+            return Err(err(
+                format!("{fp}.sensors[{k}]"),
+                format!("expected each sensor node once, found \"{s}\" again (first at sensors[{first}])"),
+            ));
+        }
         let idx = body.node_index(s).ok_or_else(|| {
             let names: Vec<&str> = body.nodes.iter().map(|n| n.name.as_str()).take(8).collect();
             err(

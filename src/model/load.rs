@@ -322,8 +322,10 @@ fn rewrite(raw: &RawError, format: Format, text: &str, required: Required) -> (S
 pub fn read_file(path: &Path) -> Result<ModelFile, ModelError> {
     let file = path.display().to_string();
     let mut spec = read_file_only(path)?;
-    super::inline_nodal_files(&mut spec, path).map_err(|e| e.in_file(&file))?;
-    super::inline_sid_files(&mut spec, path).map_err(|e| e.in_file(&file))?;
+    // The counts the model file itself gives (bodies, …) bound the data
+    // files read; the data's own counts are checked as they are read.
+    super::limits::check_model_sizes(&spec).map_err(|e| e.in_file(&file))?;
+    super::inline_data_files(&mut spec, path).map_err(|e| e.in_file(&file))?;
     Ok(spec)
 }
 
@@ -341,17 +343,7 @@ fn read_file_only(path: &Path) -> Result<ModelFile, ModelError> {
         )
         .in_file(&file)
     })?;
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        let msg = match e.kind() {
-            std::io::ErrorKind::NotFound => {
-                "expected an existing model file, found no file at this path".to_string()
-            }
-            std::io::ErrorKind::InvalidData => {
-                format!("expected UTF-8 text, found other bytes ({e})")
-            }
-            _ => format!("expected a readable model file, found an error reading it ({e})"),
-        };
-        ModelError::new("", msg).in_file(&file)
-    })?;
+    let text = super::limits::read_regular_file(path, super::limits::MAX_MODEL_FILE_BYTES)
+        .map_err(|e| ModelError::new("", e.describe("model file")).in_file(&file))?;
     parse_str(&text, format, &file)
 }

@@ -4,13 +4,16 @@
 pub mod build;
 pub mod error;
 pub mod flex_build;
+pub mod limits;
 pub mod load;
+mod runnable;
 pub mod schema;
 pub mod sid;
 mod words;
 
 pub use build::{Body, Channel, Device, Joint, Model};
 pub use error::ModelError;
+pub use runnable::validate_runnable;
 pub use schema::{DeviceKind, DriveMode, JointKind, Method, ModelFile};
 
 use std::path::Path;
@@ -32,29 +35,63 @@ impl Model {
 }
 
 /// The path and text of a data file `rel` (relative to `dir`) named by the
-/// model field `fp`.
+/// model field `fp`: a regular file of at most
+/// [`limits::MAX_DATA_FILE_BYTES`], and of at most `budget` bytes, the
+/// bytes left of [`limits::MAX_DATA_BYTES_TOTAL`] (reduced by its length).
 fn read_data_file(
     dir: &Path,
     rel: &str,
     fp: &str,
+    budget: &mut u64,
 ) -> Result<(std::path::PathBuf, String), ModelError> {
     let full = dir.join(rel);
-    let text = std::fs::read_to_string(&full).map_err(|e| {
-        ModelError::new(
-            fp,
-            format!(
-                "expected a readable JSON file, found \"{}\": {e}",
-                full.display()
-            ),
-        )
+    let in_file = |msg: String| ModelError::new(fp, format!("in \"{}\": {msg}", full.display()));
+    let max = limits::MAX_DATA_FILE_BYTES.min(*budget);
+    let text = limits::read_regular_file(&full, max).map_err(|e| match e {
+        limits::ReadError::NotFound => {
+            in_file("expected a readable JSON file, found no file at this path".into())
+        }
+        limits::ReadError::TooLarge { len, .. }
+            if max < limits::MAX_DATA_FILE_BYTES
+                && len.is_none_or(|n| n <= limits::MAX_DATA_FILE_BYTES) =>
+        {
+            in_file(format!(
+                "expected data files of at most {} bytes in all, found more",
+                limits::MAX_DATA_BYTES_TOTAL
+            ))
+        }
+        limits::ReadError::TooLarge { len, .. } => in_file(
+            limits::ReadError::TooLarge {
+                len,
+                max: limits::MAX_DATA_FILE_BYTES,
+            }
+            .describe("JSON data file"),
+        ),
+        e => in_file(e.describe("JSON data file")),
     })?;
+    *budget -= text.len() as u64;
     Ok((full, text))
 }
 
-/// Reads every `flex.nodal_file` (relative to the model file) into
-/// `flex.nodal`, so that the specification is self-contained (the FMU's
-/// resources hold one file).
-pub fn inline_nodal_files(spec: &mut ModelFile, model_path: &Path) -> Result<(), ModelError> {
+/// Reads every `flex.nodal_file` and `flex.sid_file` (relative to the
+/// model file) into `flex.nodal` and `flex.sid`, so that the specification
+/// is self-contained (the FMU's resources hold one file). The files are
+/// bounded in size ([`limits`]); SID data are validated here, so that an
+/// error names the SID file and the field in it: `body[1].flex.sid_file:
+/// in "data/array.json" at inertia: expected …`.
+pub fn inline_data_files(spec: &mut ModelFile, model_path: &Path) -> Result<(), ModelError> {
+    let mut budget = limits::MAX_DATA_BYTES_TOTAL;
+    inline_nodal_files(spec, model_path, &mut budget)?;
+    inline_sid_files(spec, model_path, &mut budget)
+}
+
+/// Reads every `flex.nodal_file` into `flex.nodal` (see
+/// [`inline_data_files`]).
+fn inline_nodal_files(
+    spec: &mut ModelFile,
+    model_path: &Path,
+    budget: &mut u64,
+) -> Result<(), ModelError> {
     let dir = model_path.parent().unwrap_or(Path::new("."));
     for (i, b) in spec.bodies.iter_mut().enumerate() {
         let Some(f) = b.flex.as_mut() else { continue };
@@ -68,21 +105,27 @@ pub fn inline_nodal_files(spec: &mut ModelFile, model_path: &Path) -> Result<(),
                 "expected either nodal or nodal_file, found both",
             ));
         }
-        let (full, text) = read_data_file(dir, &rel, &fp)?;
-        let nodal: schema::NodalSpec = load::parse_json_data(&text).map_err(|(at, msg)| {
-            let at = if at.is_empty() { "(root)" } else { &at };
+        let (full, text) = read_data_file(dir, &rel, &fp, budget)?;
+        let in_file = |at: &str, msg: &str| {
+            let at = if at.is_empty() { "(root)" } else { at };
             ModelError::new(&fp, format!("in \"{}\" at {at}: {msg}", full.display()))
-        })?;
+        };
+        let nodal: schema::NodalSpec =
+            load::parse_json_data(&text).map_err(|(at, msg)| in_file(&at, &msg))?;
+        limits::flex_sizes("", "modes", nodal.modes.len(), nodal.nodes.len())
+            .map_err(|e| in_file(&e.path, &e.message))?;
         f.nodal = Some(nodal);
     }
     Ok(())
 }
 
-/// Reads every `flex.sid_file` (relative to the model file) into
-/// `flex.sid`, as [`inline_nodal_files`] does for nodal data. The data are
-/// validated here, so that an error names the SID file and the field in it:
-/// `body[1].flex.sid_file: in "data/array.json" at inertia: expected …`.
-pub fn inline_sid_files(spec: &mut ModelFile, model_path: &Path) -> Result<(), ModelError> {
+/// Reads and validates every `flex.sid_file` into `flex.sid` (see
+/// [`inline_data_files`]).
+fn inline_sid_files(
+    spec: &mut ModelFile,
+    model_path: &Path,
+    budget: &mut u64,
+) -> Result<(), ModelError> {
     let dir = model_path.parent().unwrap_or(Path::new("."));
     for (i, b) in spec.bodies.iter_mut().enumerate() {
         let hinge = nalgebra::Vector3::from(b.joint.child_frame.position);
@@ -97,7 +140,7 @@ pub fn inline_sid_files(spec: &mut ModelFile, model_path: &Path) -> Result<(), M
                 "expected either sid or sid_file, found both",
             ));
         }
-        let (full, text) = read_data_file(dir, &rel, &fp)?;
+        let (full, text) = read_data_file(dir, &rel, &fp, budget)?;
         let in_file = |at: &str, msg: &str| {
             let at = if at.is_empty() { "(root)" } else { at };
             ModelError::new(&fp, format!("in \"{}\" at {at}: {msg}", full.display()))

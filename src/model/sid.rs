@@ -89,9 +89,11 @@ fn nodes(path: &str, ns: &[SidNodeSpec], nm: usize) -> Result<Vec<FlexNode>, Mod
         ));
     }
     let mut out = Vec::with_capacity(ns.len());
+    let mut seen = std::collections::HashSet::with_capacity(ns.len());
     for (k, n) in ns.iter().enumerate() {
         let p = format!("{path}.nodes[{k}]");
-        if ns[..k].iter().any(|o| o.name == n.name) {
+        super::limits::name_length(&format!("{p}.name"), &n.name)?;
+        if !seen.insert(n.name.as_str()) {
             return Err(err(
                 format!("{p}.name"),
                 format!("expected a unique node name, found \"{}\" twice", n.name),
@@ -137,6 +139,7 @@ fn nodes(path: &str, ns: &[SidNodeSpec], nm: usize) -> Result<Vec<FlexNode>, Mod
 /// caller's). The constrained-mode check needs the hinge and is separate.
 pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
     let nm = s.shape_integral.len();
+    super::limits::flex_sizes(path, "shape_integral", nm, s.nodes.len())?;
     let (inertia, rotary_inertia) = rigid_integrals(path, s)?;
     let (rotary_shape, rotary_shape_shape) = rotary_shapes(path, s, nm)?;
     let inv = ModalInvariants::new(

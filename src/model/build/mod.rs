@@ -201,9 +201,10 @@ impl Model {
 }
 
 /// The model of `spec`, section by section in the order of the checks:
-/// root settings, names, body numbering, flexible data, devices (their
+/// the sizes (`limits`), root settings, names, body numbering, flexible data, devices (their
 /// masses augment the bodies), bodies, modal coordinates, supports.
 fn build(spec: &ModelFile) -> Result<Model, ModelError> {
+    super::limits::check_model_sizes(spec)?;
     settings::check_root(spec)?;
     settings::check_names(spec)?;
     let order = topology::topological_order(spec)?;
