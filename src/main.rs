@@ -36,6 +36,10 @@ enum Command {
         /// Output CSV (default: standard output).
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// No progress line and no summary line on stderr (warnings and
+        /// errors still appear).
+        #[arg(short, long)]
+        quiet: bool,
     },
     /// Package a model as an FMI 2.0 co-simulation FMU (built-in example
     /// without MODEL).
@@ -119,6 +123,7 @@ fn run(cli: Cli) -> Result<(), String> {
             dt_out,
             input,
             output,
+            quiet,
         } => {
             let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
             let inputs = match input {
@@ -134,21 +139,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 || gyroflex::examples::BUILTIN_NAME.to_string(),
                 |p| p.display().to_string(),
             );
-            let mut warn = |w: String| eprintln!("warning: {file}: {w}");
-            let done = match &output {
-                Some(p) => {
-                    let f = std::fs::File::create(p)
-                        .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
-                    let mut w = std::io::BufWriter::new(f);
-                    simulate::run_to(m, &opts, &mut w, &mut warn)
-                }
-                None => {
-                    let stdout = std::io::stdout();
-                    let mut w = std::io::BufWriter::new(stdout.lock());
-                    simulate::run_to(m, &opts, &mut w, &mut warn)
-                }
-            };
-            done.map(|_| ()).map_err(|e| format!("{file}: {e}"))
+            simulate::command(m, &file, &opts, output.as_deref(), quiet)
         }
         Command::Build {
             model,

@@ -22,12 +22,14 @@ fn panels(dir: &Path, name: &str, edits: &[(&str, &str)]) -> PathBuf {
     p
 }
 
-/// (exit code, stderr lines, CSV text) of `gyroflex simulate MODEL -o CSV`.
+/// (exit code, stderr lines, CSV text) of `gyroflex simulate MODEL --quiet
+/// -o CSV` (`--quiet`: no summary line; warnings and errors still appear).
 fn simulate(model: &Path, extra: &[&str]) -> (i32, Vec<String>, String) {
     let csv = model.with_extension("csv");
     let out = Command::new(BIN)
         .arg("simulate")
         .arg(model)
+        .arg("--quiet")
         .args(extra)
         .arg("-o")
         .arg(&csv)
@@ -124,7 +126,7 @@ fn the_example_models_run_without_warnings() {
         let out = Command::new(BIN)
             .args(["simulate"])
             .arg(&p)
-            .args(["--t-end", "5", "-o"])
+            .args(["--quiet", "--t-end", "5", "-o"])
             .arg(&csv)
             .output()
             .unwrap();

@@ -6,6 +6,7 @@ pub mod invariants;
 pub mod linearize;
 pub mod matrices;
 pub mod modes;
+pub mod progress;
 pub mod simulate;
 
 use crate::model::{Model, ModelError};

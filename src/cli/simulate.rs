@@ -22,7 +22,38 @@ pub struct RunOptions {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunSummary {
     pub rows: u64,
+    pub t_start: f64,
     pub t_end: f64,
+    /// The largest relative drift of the angular momentum and of the
+    /// energy balance `E − W_motor` over the run (`None` where the run
+    /// does not conserve it: a load or a damper acted).
+    pub drift: [Option<f64>; 2],
+}
+
+/// Where a run is, given to the progress callback after every row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    pub t: f64,
+    pub t_start: f64,
+    pub t_end: f64,
+    pub rows: u64,
+}
+
+/// What a run reports besides the CSV: the drift monitor's warnings and
+/// its progress after every row written.
+pub struct Observer<'a> {
+    pub warn: &'a mut dyn FnMut(String),
+    pub progress: &'a mut dyn FnMut(&Progress),
+}
+
+impl Observer<'_> {
+    /// Calls `f` with an observer that ignores everything.
+    pub fn silent<R>(f: impl FnOnce(&mut Observer) -> R) -> R {
+        f(&mut Observer {
+            warn: &mut |_| {},
+            progress: &mut |_| {},
+        })
+    }
 }
 
 /// Output times `t0 + k·dt` up to and including `t_end` (a last sliver
@@ -73,7 +104,7 @@ impl Iterator for OutputTimes {
 /// [`run_to`] streams).
 pub fn run(model: Model, opts: &RunOptions) -> Result<String, String> {
     let mut out = Vec::new();
-    run_to(model, opts, &mut out, &mut |_| {})?;
+    Observer::silent(|obs| run_to(model, opts, &mut out, obs))?;
     String::from_utf8(out).map_err(|e| e.to_string())
 }
 
@@ -143,14 +174,15 @@ fn explained(sim: &Simulation, e: &SimError) -> String {
     }
 }
 
-/// Runs a simulation, writing the CSV to `out` row by row; `warn` receives
-/// the drift monitor's warnings. On failure the rows written stay, a last
-/// line `# incomplete: …` says why, and the error is returned.
+/// Runs a simulation, writing the CSV to `out` row by row; `obs.warn`
+/// receives the drift monitor's warnings, `obs.progress` is called after
+/// every row. On failure the rows written stay, a last line
+/// `# incomplete: …` says why, and the error is returned.
 pub fn run_to(
     model: Model,
     opts: &RunOptions,
     out: &mut dyn Write,
-    warn: &mut dyn FnMut(String),
+    obs: &mut Observer,
 ) -> Result<RunSummary, String> {
     let (t0, t_end, dt) = checked_span(&model, opts)?;
     let table = VariableTable::new(&model);
@@ -173,7 +205,7 @@ pub fn run_to(
         let step = advance_with_inputs(&mut sim, &cols, rows, &mut next_row, t_out)
             .and_then(|()| {
                 for d in sim.check_drift()?.into_iter().flatten() {
-                    warn(format!(
+                    (obs.warn)(format!(
                         "at t = {}: {} = {:.2e} exceeds {DRIFT_WARNING:e}: the integration is inaccurate; {}",
                         sim.state().t,
                         d.what.name(),
@@ -198,11 +230,19 @@ pub fn run_to(
         write_row(&mut line, &vals);
         out.write_all(line.as_bytes()).map_err(io)?;
         written += 1;
+        (obs.progress)(&Progress {
+            t: vals[0],
+            t_start: t0,
+            t_end,
+            rows: written,
+        });
     }
     out.flush().map_err(io)?;
     Ok(RunSummary {
         rows: written,
+        t_start: t0,
         t_end,
+        drift: sim.largest_drift(),
     })
 }
 
@@ -237,4 +277,56 @@ fn advance_with_inputs(
     }
     apply_due(sim, next_row);
     sim.inputs_changed()
+}
+
+/// `gyroflex simulate` as the command line runs it: the CSV to `output`
+/// (standard output without one); on stderr the progress line when stderr
+/// is a terminal, then one summary line ([`super::progress`]), neither
+/// with `quiet`. Warnings and errors are printed either way; `file` names
+/// the model in them.
+pub fn command(
+    model: Model,
+    file: &str,
+    opts: &RunOptions,
+    output: Option<&std::path::Path>,
+    quiet: bool,
+) -> Result<(), String> {
+    use super::progress::{cpu_time, summary_text, ProgressLine};
+    use std::io::IsTerminal;
+    let line =
+        std::cell::RefCell::new(ProgressLine::new(!quiet && std::io::stderr().is_terminal()));
+    let mut warn = |w: String| {
+        line.borrow_mut().clear();
+        eprintln!("warning: {file}: {w}");
+    };
+    let mut progress = |p: &Progress| line.borrow_mut().update(p);
+    let mut obs = Observer {
+        warn: &mut warn,
+        progress: &mut progress,
+    };
+    let (done, dest) = match output {
+        Some(p) => {
+            let f = std::fs::File::create(p)
+                .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+            let mut w = std::io::BufWriter::new(f);
+            (
+                run_to(model, opts, &mut w, &mut obs),
+                p.display().to_string(),
+            )
+        }
+        None => {
+            let stdout = std::io::stdout();
+            let mut w = std::io::BufWriter::new(stdout.lock());
+            (
+                run_to(model, opts, &mut w, &mut obs),
+                "standard output".into(),
+            )
+        }
+    };
+    line.borrow_mut().clear();
+    let summary = done.map_err(|e| format!("{file}: {e}"))?;
+    if !quiet {
+        eprintln!("{}", summary_text(&dest, &summary, cpu_time()));
+    }
+    Ok(())
 }

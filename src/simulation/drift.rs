@@ -50,6 +50,8 @@ struct Watch {
     on: bool,
     warned: bool,
     scale: f64,
+    /// Largest relative drift seen while watched.
+    largest: f64,
 }
 
 /// Reference values and the state of the warnings of one run.
@@ -125,16 +127,24 @@ impl DriftMonitor {
             .max(w_motor.abs());
         let dh = (q.h_N - self.h0).norm();
         let de = (balance - self.balance0).abs();
-        let drift = |what, w: &Watch, d: f64| {
-            (w.on && w.scale > 1e-12).then(|| Drift {
-                what,
-                value: d / w.scale,
+        let drift = |what, w: &mut Watch, d: f64| {
+            (w.on && w.scale > 1e-12).then(|| {
+                let value = d / w.scale;
+                w.largest = w.largest.max(value);
+                Drift { what, value }
             })
         };
         [
-            drift(Conserved::AngularMomentum, &self.h, dh),
-            drift(Conserved::EnergyBalance, &self.e, de),
+            drift(Conserved::AngularMomentum, &mut self.h, dh),
+            drift(Conserved::EnergyBalance, &mut self.e, de),
         ]
+    }
+
+    /// The largest relative drift seen so far of the angular momentum and
+    /// of the energy balance, `None` for a quantity the run does not
+    /// conserve (a load or a damper acted) or before the first output.
+    pub fn largest(&self) -> [Option<f64>; 2] {
+        [&self.h, &self.e].map(|w| (self.started && w.on).then_some(w.largest))
     }
 
     /// `true` the first time `what` exceeds [`DRIFT_WARNING`].

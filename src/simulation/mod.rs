@@ -465,6 +465,12 @@ impl Simulation {
         Ok(new)
     }
 
+    /// The largest drift the monitor has seen since the start
+    /// ([`DriftMonitor::largest`]): `[|ΔH|/|H|, energy balance]`.
+    pub fn largest_drift(&self) -> [Option<f64>; 2] {
+        self.drift.largest()
+    }
+
     /// Evaluates the formulation at the current state if it is not yet:
     /// accelerations, motor torques, motion and system quantities.
     fn evaluated_quantities(&mut self) -> Result<&SystemQuantities, SimError> {
