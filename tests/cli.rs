@@ -221,7 +221,10 @@ fn simulate_rejects_an_unknown_input_column() {
     assert!(!out.status.success());
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(
-        err.starts_with("error: input column \"cmg9.u_s_cmd\": expected one of"),
+        err.starts_with(&format!(
+            "error: {}: input column \"cmg9.u_s_cmd\": expected one of",
+            gyroflex::examples::BUILTIN_NAME
+        )),
         "{err}"
     );
 }
