@@ -59,7 +59,9 @@ mod tests {
         let r = Rk4::new(1).integrate(&mut Decay, 0.0, 1.0, &mut x, 1e-15);
         assert!(matches!(r, Err(StepError::TooManySteps { .. })), "{r:?}");
         assert_eq!(x, [1.0]);
-        assert!(Rk4::new(1).integrate(&mut Decay, 0.0, 1.0, &mut x, 1e-3).is_ok());
+        assert!(Rk4::new(1)
+            .integrate(&mut Decay, 0.0, 1.0, &mut x, 1e-3)
+            .is_ok());
     }
 
     /// At t = 1e300 a step of 1e-3 does not move t (its ulp is ~1e284):
