@@ -2,7 +2,9 @@
 //! them as FMI 2.0 co-simulation FMUs.
 
 use clap::{Parser, Subcommand};
-use gyroflex::cli::{build, check, invariants, linearize, load_model, matrices, modes, simulate};
+use gyroflex::cli::{
+    build, check, invariants, linearize, load_model, matrices, modes, simulate, variables,
+};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -90,6 +92,14 @@ enum Command {
         /// The JSON file to write.
         #[arg(short, long)]
         output: PathBuf,
+    },
+    /// Every variable of the model's FMU: name, causality, variability,
+    /// unit, start value and description, as in modelDescription.xml.
+    Variables {
+        model: Option<PathBuf>,
+        /// JSON instead of a text table.
+        #[arg(long)]
+        json: bool,
     },
     /// Gyroelastic modes (gimbals locked, wheels at constant speed), or a
     /// sweep of wheel speeds.
@@ -185,6 +195,11 @@ fn run(cli: Cli) -> Result<(), String> {
             output,
         } => {
             eprintln!("{}", invariants::run(&model, &body, &output)?);
+            Ok(())
+        }
+        Command::Variables { model, json } => {
+            let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
+            print!("{}", variables::run(&m, json));
             Ok(())
         }
         Command::Modes {

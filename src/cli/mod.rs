@@ -8,6 +8,7 @@ pub mod matrices;
 pub mod modes;
 pub mod progress;
 pub mod simulate;
+pub mod variables;
 
 use crate::model::{Model, ModelError};
 use std::path::Path;

@@ -1,6 +1,10 @@
-//! `documentation/index.html`: every variable with its value reference,
-//! causality, unit and meaning.
+//! `documentation/index.html`: the model (its tree as `gyroflex check`
+//! draws it), the devices' drive modes, the FMU's capabilities, and every
+//! variable with its value reference, causality, unit, start value and
+//! meaning (the start values and capabilities as `modelDescription.xml`
+//! states them: [`super::variable_list`]).
 
+use super::variable_list::{described, DescribedFmu};
 use crate::model::Model;
 use crate::parameters::{FmuCausality, FmuTable};
 use std::fmt::Write as _;
@@ -31,9 +35,73 @@ fn causality_name(c: FmuCausality) -> &'static str {
     }
 }
 
+/// The inputs a motor takes in its channel.
+fn channel_inputs(c: crate::model::Channel, gimbal: bool) -> &'static str {
+    use crate::model::Channel;
+    match (c, gimbal) {
+        (Channel::Torque, true) => "u_g_cmd (torque)",
+        (Channel::Torque, false) => "u_s_cmd (torque)",
+        (Channel::Servo, true) => "gamma_dot_cmd (rate loop)",
+        (Channel::Servo, false) => "Omega_cmd (speed loop)",
+        (Channel::Prescribed, true) => "gamma_dot_cmd (kinematic; u_g is required)",
+        (Channel::Prescribed, false) => "Omega_dot_cmd (kinematic; u_s is required)",
+        (Channel::Locked, _) => "none (held)",
+    }
+}
+
+/// The model's summary and tree (the text of `gyroflex check`) and the
+/// drive mode of every device.
+fn model_section(h: &mut String, model: &Model) {
+    let _ = writeln!(
+        h,
+        "<h2>Model</h2>\n<pre>{}</pre>",
+        escape(&crate::cli::check::summary(model))
+    );
+    if model.devices.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        h,
+        "<h2>Drive modes</h2>\n<table>\n<tr><th>device</th><th>kind</th><th>on body</th>\
+         <th>gimbal</th><th>gimbal input</th><th>wheel</th><th>wheel input</th></tr>"
+    );
+    for d in &model.devices {
+        let _ = writeln!(
+            h,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            escape(&d.name),
+            d.kind,
+            escape(&model.bodies[d.body].name),
+            d.gimbal,
+            channel_inputs(d.gimbal, true),
+            d.wheel,
+            channel_inputs(d.wheel, false)
+        );
+    }
+    let _ = writeln!(h, "</table>");
+}
+
+/// The `CoSimulation` attributes of `modelDescription.xml`.
+fn capabilities_section(h: &mut String, fmu: &DescribedFmu) {
+    let _ = writeln!(
+        h,
+        "<h2>Capabilities</h2>\n<table>\n<tr><th>attribute</th><th>value</th></tr>"
+    );
+    for (k, v) in &fmu.capabilities {
+        let _ = writeln!(
+            h,
+            "<tr><td><code>{}</code></td><td>{}</td></tr>",
+            escape(k),
+            escape(v)
+        );
+    }
+    let _ = writeln!(h, "</table>");
+}
+
 /// The documentation page of the FMU of `model`.
 pub fn index_html(model: &Model) -> String {
     let table = FmuTable::new(model);
+    let fmu = described(model);
     let name = escape(&model.name);
     let mut h = String::new();
     let _ = writeln!(
@@ -50,6 +118,8 @@ pub fn index_html(model: &Model) -> String {
          when set before <code>fmi2ExitInitializationMode</code>.</p>",
         env!("CARGO_PKG_VERSION")
     );
+    model_section(&mut h, model);
+    capabilities_section(&mut h, &fmu);
     for (title, causes) in [
         ("Outputs", &[FmuCausality::Output][..]),
         ("Inputs", &[FmuCausality::Input][..]),
@@ -62,7 +132,7 @@ pub fn index_html(model: &Model) -> String {
         let _ = writeln!(h, "<h2>{title}</h2>\n<table>");
         let _ = writeln!(
             h,
-            "<tr><th>name</th><th>value reference</th><th>causality</th><th>unit</th><th>meaning</th></tr>"
+            "<tr><th>name</th><th>value reference</th><th>causality</th><th>unit</th><th>start</th><th>meaning</th></tr>"
         );
         for (vr, v) in table.variables.iter().enumerate() {
             if !causes.contains(&v.causality) {
@@ -70,10 +140,11 @@ pub fn index_html(model: &Model) -> String {
             }
             let _ = writeln!(
                 h,
-                "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+                "<tr><td><code>{}</code></td><td>{vr}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
                 escape(&v.name),
                 causality_name(v.causality),
                 escape(v.unit),
+                escape(fmu.variables[vr].start.as_deref().unwrap_or("")),
                 escape(&v.description)
             );
         }

@@ -11,6 +11,7 @@ pub mod archive;
 pub mod description;
 pub mod documentation;
 pub mod library;
+pub mod variable_list;
 
 use crate::model::{Model, ModelError};
 use std::path::{Path, PathBuf};
