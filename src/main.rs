@@ -3,7 +3,8 @@
 
 use clap::{Parser, Subcommand};
 use gyroflex::cli::{
-    build, check, invariants, linearize, load_model, load_runnable_model, matrices, modes, simulate,
+    build, check, invariants, linearize, load_model, load_runnable_model, matrices, modes,
+    simulate, variables,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -38,6 +39,10 @@ enum Command {
         /// Output CSV (default: standard output).
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// No progress line and no summary line on stderr (warnings and
+        /// errors still appear).
+        #[arg(short, long)]
+        quiet: bool,
     },
     /// Package a model as an FMI 2.0 co-simulation FMU (built-in example
     /// without MODEL).
@@ -89,6 +94,14 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Every variable of the model's FMU: name, causality, variability,
+    /// unit, start value and description, as in modelDescription.xml.
+    Variables {
+        model: Option<PathBuf>,
+        /// JSON instead of a text table.
+        #[arg(long)]
+        json: bool,
+    },
     /// Gyroelastic modes (gimbals locked, wheels at constant speed), or a
     /// sweep of wheel speeds.
     Modes {
@@ -121,6 +134,7 @@ fn run(cli: Cli) -> Result<(), String> {
             dt_out,
             input,
             output,
+            quiet,
         } => {
             let m = load_runnable_model(model.as_deref())?;
             let inputs = match input {
@@ -136,21 +150,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 || gyroflex::examples::BUILTIN_NAME.to_string(),
                 |p| p.display().to_string(),
             );
-            let mut warn = |w: String| eprintln!("warning: {file}: {w}");
-            let done = match &output {
-                Some(p) => {
-                    let f = std::fs::File::create(p)
-                        .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
-                    let mut w = std::io::BufWriter::new(f);
-                    simulate::run_to(m, &opts, &mut w, &mut warn)
-                }
-                None => {
-                    let stdout = std::io::stdout();
-                    let mut w = std::io::BufWriter::new(stdout.lock());
-                    simulate::run_to(m, &opts, &mut w, &mut warn)
-                }
-            };
-            done.map(|_| ()).map_err(|e| format!("{file}: {e}"))
+            simulate::command(m, &file, &opts, output.as_deref(), quiet)
         }
         Command::Build {
             model,
@@ -196,6 +196,11 @@ fn run(cli: Cli) -> Result<(), String> {
             output,
         } => {
             eprintln!("{}", invariants::run(&model, &body, &output)?);
+            Ok(())
+        }
+        Command::Variables { model, json } => {
+            let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
+            print!("{}", variables::run(&m, json));
             Ok(())
         }
         Command::Modes {

@@ -6,7 +6,9 @@ pub mod invariants;
 pub mod linearize;
 pub mod matrices;
 pub mod modes;
+pub mod progress;
 pub mod simulate;
+pub mod variables;
 
 use crate::model::{Model, ModelError};
 use std::path::Path;
