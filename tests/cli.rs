@@ -222,8 +222,9 @@ fn simulate_rejects_an_unknown_input_column() {
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(
         err.starts_with(&format!(
-            "error: {}: input column \"cmg9.u_s_cmd\": expected one of",
-            gyroflex::examples::BUILTIN_NAME
+            "error: {}: {}: line 1, column 2 (\"cmg9.u_s_cmd\"): expected the name of one of the model's inputs",
+            gyroflex::examples::BUILTIN_NAME,
+            inp.display()
         )),
         "{err}"
     );

@@ -141,29 +141,6 @@ fn checked_span(model: &Model, opts: &RunOptions) -> Result<(f64, f64, f64), Str
     Ok((t0, t_end, dt))
 }
 
-/// The model's input variables in the order of the input table's columns.
-fn input_columns(table: &VariableTable, inputs: Option<&InputTable>) -> Result<Vec<Var>, String> {
-    let Some(inp) = inputs else {
-        return Ok(Vec::new());
-    };
-    inp.names
-        .iter()
-        .map(|name| {
-            table
-                .inputs()
-                .find(|(_, v)| &v.name == name)
-                .map(|(_, v)| v.var)
-                .ok_or_else(|| {
-                    let known: Vec<&str> = table.inputs().map(|(_, v)| v.name.as_str()).collect();
-                    format!(
-                        "input column \"{name}\": expected one of the model's inputs [{}]",
-                        known.join(", ")
-                    )
-                })
-        })
-        .collect()
-}
-
 /// A failure's message with its likely cause (the step against the fastest
 /// mode at the last good state).
 fn explained(sim: &Simulation, e: &SimError) -> String {
@@ -186,7 +163,10 @@ pub fn run_to(
 ) -> Result<RunSummary, String> {
     let (t0, t_end, dt) = checked_span(&model, opts)?;
     let table = VariableTable::new(&model);
-    let cols = input_columns(&table, opts.inputs.as_ref())?;
+    let cols = match &opts.inputs {
+        Some(inputs) => inputs.input_vars(&table)?,
+        None => Vec::new(),
+    };
     let outputs: Vec<_> = table.outputs().map(|(_, v)| v.var).collect();
     let io = |e: std::io::Error| format!("cannot write the output: {e}");
     let mut line = String::from("time");
