@@ -8,9 +8,9 @@
 //! specification); a model edited this way is rebuilt with
 //! [`Model::from_spec`], which validates it again.
 
-use crate::model::schema::Formulation;
 use crate::model::schema::{BeamFileSpec, BodySpec, FlexSpec};
-use crate::model::{JointKind, Model, ModelFile};
+use crate::model::schema::{Formulation, Method};
+use crate::model::{Channel, JointKind, Model, ModelFile};
 use crate::variables::{Causality, Var, VariableTable};
 
 /// The five inertias of a VSCMG, in the order of the model file.
@@ -94,26 +94,112 @@ pub enum ParamKey {
     SolverAtol,
     SolverStep,
     SolverMaxStep,
-    /// `solver.formulation` as a number: [`FORMULATION_CODES`].
+    /// `solver.method`, an Enumeration ([`METHOD_TYPE`]).
+    SolverMethod,
+    /// `solver.formulation`, an Enumeration ([`FORMULATION_TYPE`]).
     SolverFormulation,
 }
 
-/// The values of the parameter `solver.formulation` (FMI has no enumeration
-/// parameter here: every parameter is Real): 0 = global, 1 = recursive,
-/// 2 = auto.
-pub const FORMULATION_CODES: [(f64, Formulation); 3] = [
-    (0.0, Formulation::Global),
-    (1.0, Formulation::Recursive),
-    (2.0, Formulation::Auto),
-];
-
-fn formulation_code(f: Formulation) -> f64 {
-    FORMULATION_CODES
-        .iter()
-        .find(|(_, g)| *g == f)
-        .map(|(c, _)| *c)
-        .expect("every formulation has a code")
+/// An FMI Enumeration type of the FMU (a `SimpleType` of
+/// `TypeDefinitions`): a parameter whose value is one of a few named
+/// choices. FMI 2.0 reads and writes Enumerations with
+/// `fmi2GetInteger`/`fmi2SetInteger`; inside the table (and in a
+/// serialized FMU state) the value is held as an `f64` equal to the item's
+/// value.
+#[derive(Debug, PartialEq, Eq)]
+pub struct Enumeration {
+    /// The `SimpleType` name (the variable's `declaredType`).
+    pub name: &'static str,
+    pub description: &'static str,
+    /// The items: name (the model file's word), value, description.
+    pub items: &'static [(&'static str, i32, &'static str)],
 }
+
+/// `solver.method`: the words of [`Method`].
+pub const METHOD_TYPE: Enumeration = Enumeration {
+    name: "SolverMethod",
+    description: "Integration method",
+    items: &[
+        (
+            "rk4",
+            0,
+            "Classical fixed-step Runge-Kutta of order 4 (step solver.step)",
+        ),
+        (
+            "dopri5",
+            1,
+            "Adaptive Dormand-Prince 5(4) (tolerances solver.rtol and solver.atol)",
+        ),
+    ],
+};
+
+/// `solver.formulation`: the words of [`Formulation`].
+pub const FORMULATION_TYPE: Enumeration = Enumeration {
+    name: "SolverFormulation",
+    description: "Formulation of the dynamics",
+    items: &[
+        ("global", 0, "Global matrices"),
+        (
+            "recursive",
+            1,
+            "Recursive O(n) (refused for a body given by SID invariants)",
+        ),
+        (
+            "auto",
+            2,
+            "Recursive from 16 rigid bodies, or with a flexible body, when it supports the model; else global",
+        ),
+    ],
+};
+
+/// Every Enumeration type of the FMU, in `TypeDefinitions` order.
+pub const ENUMERATIONS: [&Enumeration; 2] = [&METHOD_TYPE, &FORMULATION_TYPE];
+
+impl Enumeration {
+    /// The value of the item named `word`.
+    pub fn value_of(&self, word: &str) -> Option<i32> {
+        self.items
+            .iter()
+            .find(|(w, ..)| *w == word)
+            .map(|&(_, v, _)| v)
+    }
+
+    /// The name of the item whose value is exactly `value`.
+    pub fn word_of(&self, value: f64) -> Option<&'static str> {
+        self.items
+            .iter()
+            .find(|&&(_, v, _)| f64::from(v) == value)
+            .map(|&(w, ..)| w)
+    }
+
+    /// The items for a message: `0 (rk4) or 1 (dopri5)`.
+    pub fn expected(&self) -> String {
+        let words: Vec<String> = self
+            .items
+            .iter()
+            .map(|(w, v, _)| format!("{v} ({w})"))
+            .collect();
+        match words.split_last() {
+            Some((last, [])) => last.clone(),
+            Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+            None => String::new(),
+        }
+    }
+
+    fn code(&self, word: &str) -> f64 {
+        f64::from(
+            self.value_of(word)
+                .expect("every word of the model file's enum is an item"),
+        )
+    }
+}
+
+/// What a torque limit reads as when the model has none (`inf` in the
+/// model file): the largest finite `f64`. A servo torque clamped to
+/// `±f64::MAX` is the unclamped torque, so setting this value (a host that
+/// applies the declared start) changes nothing, and no variable declares an
+/// infinite start (docs/fmu.md).
+pub const NO_TORQUE_LIMIT: f64 = f64::MAX;
 
 /// Default of an absent hinge coordinate: 0, but 1 for the scalar part of
 /// a hinge quaternion (as the model builder does).
@@ -185,34 +271,82 @@ impl ParamKey {
             }
             GimbalBandwidth(d) => spec.vscmgs[d].servo.gimbal_bandwidth,
             WheelBandwidth(d) => spec.vscmgs[d].servo.wheel_bandwidth,
-            GimbalTorqueLimit(d) => spec.vscmgs[d].servo.gimbal_torque_limit,
-            WheelTorqueLimit(d) => spec.vscmgs[d].servo.wheel_torque_limit,
+            GimbalTorqueLimit(d) => spec.vscmgs[d]
+                .servo
+                .gimbal_torque_limit
+                .min(NO_TORQUE_LIMIT),
+            WheelTorqueLimit(d) => spec.vscmgs[d].servo.wheel_torque_limit.min(NO_TORQUE_LIMIT),
             SolverRtol => spec.solver.rtol,
             SolverAtol => spec.solver.atol,
             SolverStep => spec.solver.step,
             SolverMaxStep => spec.solver.max_step,
-            SolverFormulation => formulation_code(spec.solver.formulation),
+            SolverMethod => METHOD_TYPE.code(spec.solver.method.name()),
+            SolverFormulation => FORMULATION_TYPE.code(spec.solver.formulation.name()),
         }
     }
 
-    /// Whether `value` can be written by [`ParamKey::set`] at all: every
-    /// value can, except for `solver.formulation`, which takes only the
-    /// codes of [`FORMULATION_CODES`].
-    pub fn check_value(self, value: f64) -> Result<(), String> {
+    /// The Enumeration type of the parameter, if it is one (else it is a
+    /// Real).
+    pub fn enumeration(self) -> Option<&'static Enumeration> {
         match self {
-            ParamKey::SolverFormulation if !FORMULATION_CODES.iter().any(|(c, _)| *c == value) => {
-                Err(format!(
-                    "solver.formulation: expected 0 (global), 1 (recursive) or 2 (auto), found {value}"
-                ))
-            }
-            _ => Ok(()),
+            ParamKey::SolverMethod => Some(&METHOD_TYPE),
+            ParamKey::SolverFormulation => Some(&FORMULATION_TYPE),
+            _ => None,
+        }
+    }
+
+    /// The name of the parameter in messages about its value.
+    fn enumeration_name(self) -> &'static str {
+        match self {
+            ParamKey::SolverMethod => "solver.method",
+            _ => "solver.formulation",
+        }
+    }
+
+    /// Whether `value` can be written by [`ParamKey::set`] at all: an
+    /// Enumeration takes only its items' values, a torque limit any value
+    /// but NaN (`inf`: none), every other parameter a finite value. (Whether
+    /// the value makes a valid model is for [`Model::from_spec`] to say.)
+    pub fn check_value(self, value: f64) -> Result<(), String> {
+        if let Some(e) = self.enumeration() {
+            return match e.word_of(value) {
+                Some(_) => Ok(()),
+                None => Err(format!(
+                    "{}: expected {}, found {value}",
+                    self.enumeration_name(),
+                    e.expected()
+                )),
+            };
+        }
+        if value.is_finite() || (value == f64::INFINITY && self.accepts_infinity()) {
+            Ok(())
+        } else {
+            Err(format!("expected a finite value, found {value}"))
+        }
+    }
+
+    /// Whether the model uses the parameter: a device's servo settings
+    /// matter only for a motor its drive mode puts under servo control
+    /// (they are not FMU variables otherwise).
+    pub fn used_by(self, model: &Model) -> bool {
+        use ParamKey::*;
+        match self {
+            GimbalBandwidth(d) | GimbalTorqueLimit(d) => model
+                .devices
+                .get(d)
+                .is_some_and(|x| x.gimbal == Channel::Servo),
+            WheelBandwidth(d) | WheelTorqueLimit(d) => model
+                .devices
+                .get(d)
+                .is_some_and(|x| x.wheel == Channel::Servo),
+            _ => true,
         }
     }
 
     /// Writes the value into a specification (no validation: rebuild the
-    /// model with [`Model::from_spec`] to check it). Panics on a value
-    /// [`ParamKey::check_value`] refuses (a `solver.formulation` that is not
-    /// one of its codes), which the specification cannot hold.
+    /// model with [`Model::from_spec`] to check it). Panics on an
+    /// Enumeration value [`ParamKey::check_value`] refuses (not one of its
+    /// items), which the specification cannot hold.
     pub fn set(self, spec: &mut ModelFile, value: f64) {
         use ParamKey::*;
         let dims = |spec: &ModelFile, b: usize| {
@@ -287,15 +421,26 @@ impl ParamKey {
             SolverAtol => spec.solver.atol = value,
             SolverStep => spec.solver.step = value,
             SolverMaxStep => spec.solver.max_step = value,
-            SolverFormulation => {
-                if let Err(e) = self.check_value(value) {
-                    panic!("{e}");
+            SolverMethod | SolverFormulation => {
+                let e = self.enumeration().expect("an Enumeration");
+                let Some(word) = e.word_of(value) else {
+                    panic!(
+                        "{}: expected {}, found {value}",
+                        self.enumeration_name(),
+                        e.expected()
+                    );
+                };
+                if self == SolverMethod {
+                    spec.solver.method = *Method::ALL
+                        .iter()
+                        .find(|m| m.name() == word)
+                        .expect("an item of METHOD_TYPE");
+                } else {
+                    spec.solver.formulation = *Formulation::ALL
+                        .iter()
+                        .find(|f| f.name() == word)
+                        .expect("an item of FORMULATION_TYPE");
                 }
-                spec.solver.formulation = FORMULATION_CODES
-                    .iter()
-                    .find(|(c, _)| *c == value)
-                    .map(|(_, f)| *f)
-                    .expect("checked above");
             }
         }
     }
@@ -508,18 +653,25 @@ const DEVICE_SERVO: [DeviceScalar; 4] = [
         "servo.gimbal_torque_limit",
         ParamKey::GimbalTorqueLimit,
         "N.m",
-        "Gimbal motor torque limit of {n} (servo drive; INF: none)",
+        "Gimbal motor torque limit of {n} (servo drive; 1.7976931348623157e308, the largest double: none)",
     ),
     (
         "servo.wheel_torque_limit",
         ParamKey::WheelTorqueLimit,
         "N.m",
-        "Wheel motor torque limit of {n} (servo drive; INF: none)",
+        "Wheel motor torque limit of {n} (servo drive; 1.7976931348623157e308, the largest double: none)",
     ),
 ];
 
 /// The solver settings: name, key, unit, description.
-const SOLVER_PARAMETERS: [(&str, ParamKey, &str, &str); 5] = [
+const SOLVER_PARAMETERS: [(&str, ParamKey, &str, &str); 6] = [
+    (
+        "solver.method",
+        ParamKey::SolverMethod,
+        "",
+        "Integration method (Enumeration SolverMethod): rk4 = fixed-step RK4, dopri5 = adaptive \
+         DOPRI5",
+    ),
     (
         "solver.rtol",
         ParamKey::SolverRtol,
@@ -547,10 +699,10 @@ const SOLVER_PARAMETERS: [(&str, ParamKey, &str, &str); 5] = [
     (
         "solver.formulation",
         ParamKey::SolverFormulation,
-        "1",
-        "Formulation of the dynamics: 0 = global matrices, 1 = recursive O(n) (refused for a body \
-         given by SID invariants), 2 = auto (recursive from 16 rigid bodies, or with a \
-         flexible body, when it supports the model)",
+        "",
+        "Formulation of the dynamics (Enumeration SolverFormulation): global = global matrices, \
+         recursive = recursive O(n) (refused for a body given by SID invariants), auto = \
+         recursive from 16 rigid bodies, or with a flexible body, when it supports the model",
     ),
 ];
 
@@ -738,8 +890,17 @@ pub struct FmuVariable {
 }
 
 impl FmuVariable {
+    /// A Real variable (not a String, not an Enumeration).
     pub fn is_real(&self) -> bool {
-        !matches!(self.kind, FmuKind::Str(_))
+        !matches!(self.kind, FmuKind::Str(_)) && self.enumeration().is_none()
+    }
+
+    /// The Enumeration type of an Enumeration parameter.
+    pub fn enumeration(&self) -> Option<&'static Enumeration> {
+        match self.kind {
+            FmuKind::Param(k) => k.enumeration(),
+            _ => None,
+        }
     }
 }
 
@@ -750,8 +911,8 @@ pub struct FmuTable {
 }
 
 impl FmuTable {
-    /// The [`VariableTable`] of the model, then its parameters, then the
-    /// string constants.
+    /// The [`VariableTable`] of the model, then the parameters it uses
+    /// ([`ParamKey::used_by`]), then the string constants.
     pub fn new(model: &Model) -> FmuTable {
         let mut variables: Vec<FmuVariable> = VariableTable::new(model)
             .variables
@@ -764,7 +925,10 @@ impl FmuTable {
                 description: v.description,
             })
             .collect();
-        for p in parameters(&model.spec) {
+        for p in parameters(&model.spec)
+            .into_iter()
+            .filter(|p| p.key.used_by(model))
+        {
             variables.push(FmuVariable {
                 name: p.name,
                 kind: FmuKind::Param(p.key),
@@ -835,9 +999,9 @@ mod tests {
         assert!(ps.iter().any(|p| p.name == "bus.joint.q0[4]"));
         for (i, p) in ps.iter().enumerate() {
             let v = p.key.get(&spec);
-            let new = if p.key == ParamKey::SolverFormulation {
+            let new = if p.key.enumeration().is_some() {
                 1.0
-            } else if v.is_finite() {
+            } else if v.is_finite() && v < NO_TORQUE_LIMIT {
                 v * 1.25 + 0.5
             } else {
                 3.0
@@ -859,7 +1023,12 @@ mod tests {
         let mut spec = model.spec.clone();
         let key = ParamKey::SolverFormulation;
         assert_eq!(key.get(&spec), 2.0, "the default is auto");
-        for (code, f) in FORMULATION_CODES {
+        let codes = [
+            (0.0, Formulation::Global),
+            (1.0, Formulation::Recursive),
+            (2.0, Formulation::Auto),
+        ];
+        for (code, f) in codes {
             key.set(&mut spec, code);
             assert_eq!(spec.solver.formulation, f);
             assert_eq!(key.get(&spec), code);
@@ -874,6 +1043,17 @@ mod tests {
             assert!(e.starts_with("solver.formulation: expected 0"), "{e}");
         }
         assert!(ParamKey::SolverStep.check_value(-1.0).is_ok());
+        assert!(ParamKey::SolverStep.check_value(f64::NAN).is_err());
+        assert!(ParamKey::SolverStep.check_value(f64::INFINITY).is_err());
+        assert!(ParamKey::WheelTorqueLimit(0)
+            .check_value(f64::INFINITY)
+            .is_ok());
+        assert!(ParamKey::WheelTorqueLimit(0).check_value(f64::NAN).is_err());
+        let e = key.check_value(0.5).unwrap_err();
+        assert_eq!(
+            e,
+            "solver.formulation: expected 0 (global), 1 (recursive) or 2 (auto), found 0.5"
+        );
         let p = parameters(&spec);
         let p = p.iter().find(|p| p.name == "solver.formulation").unwrap();
         assert_eq!(p.key, key);
@@ -971,6 +1151,94 @@ mod tests {
             let n = names.len();
             names.dedup();
             assert_eq!(names.len(), n);
+        }
+    }
+
+    #[test]
+    fn method_parameter_maps_its_two_items_and_refuses_others() {
+        let model = crate::examples::builtin().unwrap();
+        let mut spec = model.spec.clone();
+        let key = ParamKey::SolverMethod;
+        assert_eq!(key.get(&spec), 0.0, "the example uses rk4");
+        for (word, value, _) in METHOD_TYPE.items {
+            key.set(&mut spec, f64::from(*value));
+            assert_eq!(spec.solver.method.name(), *word);
+            assert_eq!(key.get(&spec), f64::from(*value));
+            assert_eq!(Model::from_spec(&spec).unwrap().solver.method.name(), *word);
+        }
+        for bad in [-1.0, 0.5, 2.0, f64::NAN, f64::INFINITY] {
+            let e = key.check_value(bad).unwrap_err();
+            assert!(
+                e.starts_with("solver.method: expected 0 (rk4) or 1 (dopri5), found"),
+                "{e}"
+            );
+        }
+        // Every word of the file's enums is an item, and nothing else.
+        let words = |e: &Enumeration| e.items.iter().map(|i| i.0).collect::<Vec<_>>();
+        let methods: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+        let formulations: Vec<&str> = Formulation::ALL.iter().map(|f| f.name()).collect();
+        assert_eq!(words(&METHOD_TYPE), methods);
+        assert_eq!(words(&FORMULATION_TYPE), formulations);
+    }
+
+    /// A servo's settings are FMU parameters only for a motor under servo
+    /// control: none on a torque-driven device (`bus_4vscmg`), the gimbal's
+    /// and the wheel's on a servo VSCMG, only the wheel's on a servo
+    /// reaction wheel (`space_structure_control`).
+    #[test]
+    fn servo_parameters_only_for_motors_under_servo_control() {
+        for path in crate::examples::example_model_files() {
+            let m = Model::from_file(&path).unwrap();
+            let t = FmuTable::new(&m);
+            for (d, dev) in m.devices.iter().enumerate() {
+                let has = |field: &str| t.find(&format!("{}.servo.{field}", dev.name)).is_some();
+                for field in ["gimbal_bandwidth", "gimbal_torque_limit"] {
+                    assert_eq!(
+                        has(field),
+                        dev.gimbal == Channel::Servo,
+                        "{}: {d}",
+                        path.display()
+                    );
+                }
+                for field in ["wheel_bandwidth", "wheel_torque_limit"] {
+                    assert_eq!(
+                        has(field),
+                        dev.wheel == Channel::Servo,
+                        "{}: {d}",
+                        path.display()
+                    );
+                }
+            }
+        }
+        let m = crate::examples::builtin().unwrap();
+        assert!(m.devices.iter().all(|d| d.wheel == Channel::Torque));
+        let t = FmuTable::new(&m);
+        assert!(!t.variables.iter().any(|v| v.name.contains(".servo.")));
+        assert!(parameters(&m.spec)
+            .iter()
+            .any(|p| p.name == "cmg1.servo.wheel_torque_limit"));
+    }
+
+    /// No parameter reads as infinite or NaN: a torque limit the model
+    /// leaves at `inf` reads as [`NO_TORQUE_LIMIT`].
+    #[test]
+    fn no_parameter_reads_infinite() {
+        for path in crate::examples::example_model_files() {
+            let m = Model::from_file(&path).unwrap();
+            for (_, k, v) in FmuTable::new(&m).params() {
+                assert!(k.get(&m.spec).is_finite(), "{}: {}", path.display(), v.name);
+            }
+        }
+        let m = crate::examples::builtin().unwrap();
+        assert!(m.spec.vscmgs[0].servo.wheel_torque_limit.is_infinite());
+        assert_eq!(ParamKey::WheelTorqueLimit(0).get(&m.spec), NO_TORQUE_LIMIT);
+        // The limit clamps no finite torque: the servo law reads it as none.
+        let servo = crate::system::drive::servo;
+        for (j, bw, cmd) in [(2.0, 50.0, 300.0), (1e-3, 1e6, -1e290)] {
+            assert_eq!(
+                servo(j, bw, NO_TORQUE_LIMIT, cmd, 0.0),
+                servo(j, bw, f64::INFINITY, cmd, 0.0)
+            );
         }
     }
 }

@@ -5,8 +5,13 @@
 //! reference + 1.
 
 use crate::fmi_meta::{guid_of_json, LOG_CATEGORIES};
+use crate::model::schema::Method;
 use crate::model::{Model, ModelFile};
-use crate::parameters::{FmuCausality, FmuKind, FmuTable, ParamKey, FORMULATION_CODES};
+use crate::parameters::{
+    FmuCausality, FmuKind, FmuTable, FmuVariable, ENUMERATIONS, NO_TORQUE_LIMIT,
+};
+use crate::system::Inputs;
+use crate::variables::read_input;
 use quick_xml::events::{BytesDecl, Event};
 use quick_xml::Writer;
 
@@ -81,13 +86,47 @@ pub fn xml_double(x: f64) -> String {
     }
 }
 
-/// The value of a variable in the specification, for `start`.
-fn start_value(spec: &ModelFile, kind: FmuKind) -> Option<String> {
-    match kind {
+/// The `start` of a variable: what the FMU returns for it after
+/// `fmi2Instantiate` (an input's value is that of [`Inputs::new`]: the
+/// initial rate for a rate or speed command, else 0; an Enumeration's is
+/// its item's value). `None` for time and the outputs.
+fn start_value(spec: &ModelFile, inputs: &Inputs, v: &FmuVariable) -> Option<String> {
+    match v.kind {
+        FmuKind::Param(k) if k.enumeration().is_some() => Some(format!("{}", k.get(spec) as i32)),
         FmuKind::Param(k) => Some(xml_double(k.get(spec))),
         FmuKind::Str(k) => Some(k.value(spec)),
+        FmuKind::Var(var) if v.causality == FmuCausality::Input => Some(xml_double(
+            read_input(inputs, var).expect("an input variable"),
+        )),
         FmuKind::Var(_) => None,
     }
+}
+
+/// `TypeDefinitions`: the Enumeration types of [`ENUMERATIONS`].
+fn write_types(w: &mut W) -> XResult {
+    w.create_element("TypeDefinitions")
+        .write_inner_content(|w| {
+            for e in ENUMERATIONS {
+                w.create_element("SimpleType")
+                    .with_attribute(("name", e.name))
+                    .with_attribute(("description", e.description))
+                    .write_inner_content(|w| {
+                        w.create_element("Enumeration").write_inner_content(|w| {
+                            for (name, value, description) in e.items {
+                                w.create_element("Item")
+                                    .with_attribute(("name", *name))
+                                    .with_attribute(("value", value.to_string().as_str()))
+                                    .with_attribute(("description", *description))
+                                    .write_empty()?;
+                            }
+                            Ok::<(), quick_xml::Error>(())
+                        })?;
+                        Ok::<(), quick_xml::Error>(())
+                    })?;
+            }
+            Ok::<(), quick_xml::Error>(())
+        })?;
+    Ok(())
 }
 
 type W = Writer<Vec<u8>>;
@@ -124,6 +163,7 @@ fn write_units(w: &mut W, table: &FmuTable) -> XResult {
 
 fn write_variables(w: &mut W, model: &Model, table: &FmuTable) -> XResult {
     let spec = &model.spec;
+    let inputs = Inputs::new(model);
     w.create_element("ModelVariables")
         .write_inner_content(|w| {
             for (vr, v) in table.variables.iter().enumerate() {
@@ -145,38 +185,40 @@ fn write_variables(w: &mut W, model: &Model, table: &FmuTable) -> XResult {
                 if let Some(i) = initial {
                     el = el.with_attribute(("initial", i));
                 }
-                el.write_inner_content(|w| {
-                    let start = match v.causality {
-                        // Inputs need a start value; they start at zero.
-                        FmuCausality::Input => Some("0".to_string()),
-                        _ => start_value(spec, v.kind),
-                    };
-                    let mut t = w.create_element(if v.is_real() { "Real" } else { "String" });
-                    if v.is_real() && !v.unit.is_empty() {
-                        t = t.with_attribute(("unit", v.unit));
-                    }
-                    if let Some(s) = &start {
-                        t = t.with_attribute(("start", s.as_str()));
-                    }
-                    // A nominal value (positive) for parameters of non-zero size.
-                    if let FmuKind::Param(k) = v.kind {
-                        let x = k.get(spec).abs();
-                        if x > 0.0 && x.is_finite() {
-                            t = t.with_attribute(("nominal", xml_double(x).as_str()));
-                        }
-                        // The codes of `solver.formulation` (0, 1, 2).
-                        if k == ParamKey::SolverFormulation {
-                            let (lo, hi) = (FORMULATION_CODES[0].0, FORMULATION_CODES[2].0);
-                            t = t.with_attribute(("min", xml_double(lo).as_str()));
-                            t = t.with_attribute(("max", xml_double(hi).as_str()));
-                        }
-                    }
-                    t.write_empty()?;
-                    Ok::<(), quick_xml::Error>(())
-                })?;
+                el.write_inner_content(|w| write_type_element(w, spec, &inputs, v))?;
             }
             Ok::<(), quick_xml::Error>(())
         })?;
+    Ok(())
+}
+
+/// The `Real`, `Enumeration` or `String` element of a variable.
+fn write_type_element(w: &mut W, spec: &ModelFile, inputs: &Inputs, v: &FmuVariable) -> XResult {
+    let start = start_value(spec, inputs, v);
+    let element = match (v.enumeration(), v.is_real()) {
+        (Some(_), _) => "Enumeration",
+        (None, true) => "Real",
+        (None, false) => "String",
+    };
+    let mut t = w.create_element(element);
+    if let Some(e) = v.enumeration() {
+        t = t.with_attribute(("declaredType", e.name));
+    }
+    if v.is_real() && !v.unit.is_empty() {
+        t = t.with_attribute(("unit", v.unit));
+    }
+    if let Some(s) = &start {
+        t = t.with_attribute(("start", s.as_str()));
+    }
+    // A nominal value (positive) for Real parameters of non-zero size; none
+    // for a torque limit that reads as "no limit".
+    if let (FmuKind::Param(k), true) = (v.kind, v.is_real()) {
+        let x = k.get(spec).abs();
+        if x > 0.0 && x.is_finite() && x != NO_TORQUE_LIMIT {
+            t = t.with_attribute(("nominal", xml_double(x).as_str()));
+        }
+    }
+    t.write_empty()?;
     Ok(())
 }
 
@@ -246,6 +288,7 @@ fn write_description(w: &mut W, model: &Model, table: &FmuTable) -> XResult {
                 .with_attribute(("providesDirectionalDerivative", "false"))
                 .write_empty()?;
             write_units(w, table)?;
+            write_types(w)?;
             w.create_element("LogCategories").write_inner_content(|w| {
                 for (name, d) in LOG_CATEGORIES {
                     w.create_element("Category")
@@ -255,11 +298,17 @@ fn write_description(w: &mut W, model: &Model, table: &FmuTable) -> XResult {
                 }
                 Ok::<(), quick_xml::Error>(())
             })?;
-            w.create_element("DefaultExperiment")
+            // A tolerance only for the adaptive integrator: RK4 has none
+            // (hosts warn that a declared tolerance is ignored).
+            let rtol = xml_double(spec.solver.rtol);
+            let mut de = w
+                .create_element("DefaultExperiment")
                 .with_attribute(("startTime", xml_double(spec.simulation.t_start).as_str()))
-                .with_attribute(("stopTime", xml_double(spec.simulation.t_end).as_str()))
-                .with_attribute(("tolerance", xml_double(spec.solver.rtol).as_str()))
-                .with_attribute(("stepSize", xml_double(spec.simulation.dt_out).as_str()))
+                .with_attribute(("stopTime", xml_double(spec.simulation.t_end).as_str()));
+            if spec.solver.method == Method::Dopri5 {
+                de = de.with_attribute(("tolerance", rtol.as_str()));
+            }
+            de.with_attribute(("stepSize", xml_double(spec.simulation.dt_out).as_str()))
                 .write_empty()?;
             write_variables(w, model, table)?;
             write_structure(w, table)?;

@@ -105,6 +105,90 @@ impl Snapshot {
         s.inputs_pending = tail[0] != 0.0;
         s.quat_norm_drift = tail[1];
         s.step_size = tail[2];
+        s.validate()?;
         Ok(s)
+    }
+
+    /// Whether the snapshot holds what a simulation can: a finite time,
+    /// finite state and inputs, a finite drift and DOPRI5 step `>= 0`
+    /// (bytes from elsewhere may hold anything; restoring NaN would
+    /// propagate it, docs/fmu.md).
+    pub fn validate(&self) -> Result<(), String> {
+        let t = self.state.t;
+        if !t.is_finite() {
+            return Err(format!("the time is not finite ({t})"));
+        }
+        if let Some((k, x)) = self
+            .state
+            .x
+            .iter()
+            .enumerate()
+            .find(|(_, x)| !x.is_finite())
+        {
+            return Err(format!("state entry {k} is not finite ({x})"));
+        }
+        let loads = self.inputs.f_ext.iter().chain(&self.inputs.t_ext);
+        let inputs = input_arrays(&self.inputs)
+            .into_iter()
+            .flatten()
+            .chain(loads.flat_map(|f| f.iter()));
+        if let Some((k, x)) = inputs.enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(format!(
+                "input {k} (in serialized order) is not finite ({x})"
+            ));
+        }
+        for (what, x) in [
+            ("quaternion norm drift", self.quat_norm_drift),
+            ("integrator step", self.step_size),
+        ] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(format!("the {what} is not finite and >= 0 ({x})"));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simulation::Simulation;
+
+    /// Bytes of a snapshot with one value replaced: `at` counts the
+    /// serialized values from the time (0).
+    fn with_value(bytes: &[u8], at: usize, x: f64) -> Vec<u8> {
+        let mut b = bytes.to_vec();
+        b[24 + 8 * at..32 + 8 * at].copy_from_slice(&x.to_le_bytes());
+        b
+    }
+
+    #[test]
+    fn from_bytes_refuses_non_finite_times_states_inputs_and_steps() {
+        let model = crate::examples::builtin().unwrap();
+        let sim = Simulation::new(model.clone());
+        let snap = sim.snapshot();
+        let bytes = snap.to_bytes();
+        assert_eq!(Snapshot::from_bytes(&bytes, &model), Ok(snap.clone()));
+        let nx = snap.state.x.len();
+        let n = bytes.len() / 8 - 3;
+        let cases = [
+            (0, "the time is not finite"),
+            (1, "state entry 0 is not finite"),
+            (nx, "state entry"),
+            (nx + 1, "input 0 (in serialized order) is not finite"),
+            (n - 4, "input"),
+            (n - 2, "the quaternion norm drift"),
+            (n - 1, "the integrator step"),
+        ];
+        for (at, want) in cases {
+            for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let e = Snapshot::from_bytes(&with_value(&bytes, at, x), &model).unwrap_err();
+                assert!(e.starts_with(want), "value {at} = {x}: {e}");
+            }
+        }
+        let e = Snapshot::from_bytes(&with_value(&bytes, n - 1, -1.0), &model).unwrap_err();
+        assert!(e.starts_with("the integrator step"), "{e}");
+        // The pending flag (n - 3 is the last input) takes any value.
+        assert!(Snapshot::from_bytes(&with_value(&bytes, n - 3, 1.0), &model).is_ok());
     }
 }
