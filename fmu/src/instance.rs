@@ -135,10 +135,28 @@ impl Saved {
         let machine = State::from_u8(r.u8()?)
             .filter(|&s| Func::GetFMUstate.allowed().contains(s))
             .ok_or("bad machine state")?;
-        let has_stop = r.u8()? != 0;
+        let has_stop = match r.u8()? {
+            0 => false,
+            1 => true,
+            b => return Err(format!("bad stop-time flag {b}")),
+        };
         let last_successful_time = r.f64()?;
         let start_time = r.f64()?;
         let stop = r.f64()?;
+        for (what, x) in [
+            ("last successful time", last_successful_time),
+            ("start time", start_time),
+            ("stop time", stop),
+        ] {
+            if !x.is_finite() {
+                return Err(format!("the {what} is not finite ({x})"));
+            }
+        }
+        if has_stop && stop < start_time {
+            return Err(format!(
+                "the stop time {stop} is before the start time {start_time}"
+            ));
+        }
         let np = usize::try_from(r.u64()?).unwrap_or(usize::MAX);
         if np > b.len() / 8 {
             return Err("bad parameter count".into());
@@ -223,11 +241,50 @@ fn fits(sim: &Simulation, snap: &Snapshot) -> bool {
         && a.t_ext.len() == b.t_ext.len()
 }
 
-/// Relative tolerance on communication points.
+/// Tolerance on communication points, relative to the step (see
+/// [`times_match`]).
 pub const TIME_TOL: f64 = 1e-9;
 
-fn times_match(a: f64, b: f64, h: f64) -> bool {
-    (a - b).abs() <= TIME_TOL * (a.abs().max(b.abs()) + h.abs()).max(f64::MIN_POSITIVE)
+/// The most internal steps one `fmi2DoStep` may ask for: RK4 takes
+/// `h / solver.step` of them, DOPRI5 at least `h / solver.max_step`. A
+/// step asking for more is refused (docs/fmu.md): at a few microseconds an
+/// internal step, ten million of them keep the host waiting for a minute.
+pub const MAX_STEPS_PER_DO_STEP: f64 = 1e7;
+
+/// Whether the times `a` and `b` are the same communication point for a
+/// step `h`: within 1e-9 of the step, or within 1e-15 of the times (a few
+/// ulps: rounding in the importer's time arithmetic) when that is larger.
+/// The step bounds the tolerance, so that at t = 1e9 a point a tenth of a
+/// step away is refused.
+pub fn times_match(a: f64, b: f64, h: f64) -> bool {
+    (a - b).abs() <= TIME_TOL * h.abs().max(1e-6 * a.abs().max(b.abs()))
+}
+
+/// The largest `resources/model.json` `fmi2Instantiate` reads (the
+/// packaged ones are kilobytes to a few megabytes).
+pub const MAX_MODEL_JSON_BYTES: u64 = 256 << 20;
+
+/// The text of `resources/model.json`: a regular file (not a FIFO or a
+/// device, which could block or never end) of at most
+/// [`MAX_MODEL_JSON_BYTES`].
+fn read_model_json(file: &std::path::Path) -> Result<String, String> {
+    let cannot = |e: String| format!("{}: cannot read the model: {e}", file.display());
+    let meta = std::fs::metadata(file).map_err(|e| cannot(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(cannot("not a regular file".into()));
+    }
+    if meta.len() > MAX_MODEL_JSON_BYTES {
+        return Err(cannot(format!(
+            "{} bytes, more than the {MAX_MODEL_JSON_BYTES} an FMU reads",
+            meta.len()
+        )));
+    }
+    let mut text = String::new();
+    use std::io::Read as _;
+    std::fs::File::open(file)
+        .and_then(|f| f.take(MAX_MODEL_JSON_BYTES + 1).read_to_string(&mut text))
+        .map_err(|e| cannot(e.to_string()))?;
+    Ok(text)
 }
 
 /// One instance.
@@ -265,8 +322,17 @@ impl Instance {
         let dir = crate::uri::resource_dir(resource_location)
             .map_err(|e| format!("fmuResourceLocation: {e}"))?;
         let file = dir.join("model.json");
-        let text = std::fs::read_to_string(&file)
-            .map_err(|e| format!("{}: cannot read the model: {e}", file.display()))?;
+        let text = read_model_json(&file)?;
+        // The GUID is the hash of the file as the packager wrote it: compared
+        // before the text is parsed or the model built, so that a file that
+        // is not the one packaged (whatever it holds) is never built.
+        let own = guid_of_json(&text);
+        if own != guid {
+            return Err(format!(
+                "GUID mismatch: the importer passed {guid}, the model in {} has {own}",
+                file.display()
+            ));
+        }
         let spec = gyroflex::model::load::parse_str(
             &text,
             gyroflex::model::load::Format::Json,
@@ -275,14 +341,6 @@ impl Instance {
         .map_err(|e| format!("corrupt model: {e}"))?;
         let model = Model::from_spec(&spec)
             .map_err(|e| format!("invalid model: {}", e.in_file(&file.display().to_string())))?;
-        // The GUID is the hash of the file as the packager wrote it.
-        let own = guid_of_json(&text);
-        if own != guid {
-            return Err(format!(
-                "GUID mismatch: the importer passed {guid}, the model in {} has {own}",
-                file.display()
-            ));
-        }
         Instance::try_from_model(name, own, model, logger, logging_on)
     }
 
@@ -512,8 +570,9 @@ impl Instance {
             Ok(i)
         } else {
             Err(Fault::error(format!(
-                "unknown value reference {vr} (this FMU has 0..{})",
-                self.table.variables.len()
+                "unknown value reference {vr} (this FMU has {} variables, value references 0..={})",
+                self.table.variables.len(),
+                self.table.variables.len() - 1
             )))
         }
     }
@@ -543,6 +602,12 @@ impl Instance {
                     v.name
                 ))
             };
+            if v.enumeration().is_some() {
+                return Err(Fault::error(format!(
+                    "fmi2GetReal: {} (value reference {vr}) is an Enumeration variable: read it with fmi2GetInteger",
+                    v.name
+                )));
+            }
             *value = match v.kind {
                 FmuKind::Var(gyroflex::variables::Var::Time) => self.sim.state().t,
                 FmuKind::Var(var) if v.causality == FmuCausality::Input => {
@@ -584,26 +649,14 @@ impl Instance {
                         )));
                     }
                 }
+                (FmuCausality::Parameter, FmuKind::Param(p)) if p.enumeration().is_some() => {
+                    return Err(Fault::error(format!(
+                        "fmi2SetReal: {} (value reference {vr}) is an Enumeration variable: set it with fmi2SetInteger",
+                        v.name
+                    )));
+                }
                 (FmuCausality::Parameter, FmuKind::Param(p)) => {
-                    if !matches!(self.state, State::Instantiated | State::InitializationMode) {
-                        return Err(Fault::error(format!(
-                            "fmi2SetReal: {} (value reference {vr}) is a fixed parameter: it can only be set before fmi2ExitInitializationMode",
-                            v.name
-                        )));
-                    }
-                    let ok = x.is_finite() || (x == f64::INFINITY && p.accepts_infinity());
-                    if !ok {
-                        return Err(Fault::error(format!(
-                            "fmi2SetReal: {} (value reference {vr}): expected a finite value, found {x}",
-                            v.name
-                        )));
-                    }
-                    p.check_value(x).map_err(|e| {
-                        Fault::error(format!(
-                            "fmi2SetReal: {} (value reference {vr}): {e}",
-                            v.name
-                        ))
-                    })?;
+                    self.check_parameter("fmi2SetReal", vr, i, p, x)?;
                 }
                 _ => {
                     return Err(Fault::error(format!(
@@ -629,7 +682,69 @@ impl Instance {
         Ok(())
     }
 
-    /// Checks a call on Integer or Boolean variables (this FMU has none).
+    /// Whether parameter `p` (variable `i`, value reference `vr`) may be
+    /// set to `x` now: only before `fmi2ExitInitializationMode`, and only
+    /// to a value [`ParamKey::check_value`] accepts.
+    fn check_parameter(
+        &self,
+        f: &str,
+        vr: fmi2ValueReference,
+        i: usize,
+        p: ParamKey,
+        x: f64,
+    ) -> Res {
+        let name = &self.table.variables[i].name;
+        if !matches!(self.state, State::Instantiated | State::InitializationMode) {
+            return Err(Fault::error(format!(
+                "{f}: {name} (value reference {vr}) is a fixed parameter: it can only be set before fmi2ExitInitializationMode"
+            )));
+        }
+        p.check_value(x)
+            .map_err(|e| Fault::error(format!("{f}: {name} (value reference {vr}): {e}")))
+    }
+
+    /// The Enumeration parameter behind `vr`, or a fault: this FMU's Integer
+    /// variables are its Enumerations (FMI 2.0 accesses them as Integers).
+    fn enumeration_parameter(&self, f: &str, vr: fmi2ValueReference) -> Res<(usize, ParamKey)> {
+        let i = self.variable(vr)?;
+        let v = &self.table.variables[i];
+        match v.kind {
+            FmuKind::Param(p) if p.enumeration().is_some() => Ok((i, p)),
+            _ => Err(Fault::error(format!(
+                "{f}: {} (value reference {vr}) is not an Integer variable (the Integer variables of this FMU are the Enumerations solver.method and solver.formulation)",
+                v.name
+            ))),
+        }
+    }
+
+    /// The values of Enumeration parameters.
+    pub fn get_integer(&self, vrs: &[fmi2ValueReference], values: &mut [fmi2Integer]) -> Res {
+        same_length("fmi2GetInteger", vrs, values)?;
+        for (&vr, value) in vrs.iter().zip(values) {
+            let (_, p) = self.enumeration_parameter("fmi2GetInteger", vr)?;
+            // An item's value, an i32 (ParamKey::get of an Enumeration).
+            *value = p.get(&self.spec) as fmi2Integer;
+        }
+        Ok(())
+    }
+
+    /// Sets Enumeration parameters (before fmi2ExitInitializationMode) to
+    /// one of their items' values; a failed call changes nothing.
+    pub fn set_integer(&mut self, vrs: &[fmi2ValueReference], values: &[fmi2Integer]) -> Res {
+        same_length("fmi2SetInteger", vrs, values)?;
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let (i, p) = self.enumeration_parameter("fmi2SetInteger", vr)?;
+            self.check_parameter("fmi2SetInteger", vr, i, p, f64::from(x))?;
+        }
+        for (&vr, &x) in vrs.iter().zip(values) {
+            let (_, p) = self.enumeration_parameter("fmi2SetInteger", vr)?;
+            p.set(&mut self.spec, f64::from(x));
+            self.params_dirty = true;
+        }
+        Ok(())
+    }
+
+    /// Checks a call on Boolean variables (this FMU has none).
     pub fn no_variables_of_type(&self, kind: &str, vrs: &[fmi2ValueReference]) -> Res {
         if let Some(&vr) = vrs.first() {
             let i = self.variable(vr)?;
@@ -671,7 +786,10 @@ impl Instance {
         Ok(())
     }
 
-    pub fn do_step(&mut self, cp: f64, h: f64) -> Res {
+    /// The arguments of `fmi2DoStep`: a finite step `h > 0` from the FMU's
+    /// time ([`times_match`]) to a representable time after it, in no more
+    /// than [`MAX_STEPS_PER_DO_STEP`] internal steps.
+    fn check_step(&self, cp: f64, h: f64) -> Res {
         if !(h > 0.0 && h.is_finite()) {
             return Err(Fault::error(format!(
                 "fmi2DoStep: expected communicationStepSize > 0, found {h}"
@@ -683,6 +801,28 @@ impl Instance {
                 "fmi2DoStep: expected currentCommunicationPoint = {t} (the FMU's time), found {cp}"
             )));
         }
+        let target = cp + h;
+        if !target.is_finite() || target <= cp {
+            return Err(Fault::error(format!(
+                "fmi2DoStep: communicationStepSize = {h} does not advance the time from {cp} (below its resolution, or beyond the largest double)"
+            )));
+        }
+        let sol = &self.sim.model.solver;
+        let (step, what) = match sol.method {
+            Method::Rk4 => (sol.step, "solver.step"),
+            Method::Dopri5 => (sol.max_step, "solver.max_step"),
+        };
+        let n = h / step;
+        if n.is_nan() || n > MAX_STEPS_PER_DO_STEP {
+            return Err(Fault::error(format!(
+                "fmi2DoStep: communicationStepSize = {h} takes {n:e} internal steps of at most {what} = {step} s, more than the {MAX_STEPS_PER_DO_STEP:e} one fmi2DoStep may take: use smaller communication steps"
+            )));
+        }
+        Ok(())
+    }
+
+    pub fn do_step(&mut self, cp: f64, h: f64) -> Res {
+        self.check_step(cp, h)?;
         let target = cp + h;
         if let Some(stop) = self.stop_time {
             if target > stop && !times_match(target, stop, h) {
@@ -754,10 +894,22 @@ impl Instance {
             ));
         }
         // A deserialized state's values come from the importer's bytes:
-        // refuse what `ParamKey::set` cannot write (it panics on them).
-        for (k, &x) in keys.iter().zip(&s.params) {
-            k.check_value(x)
-                .map_err(|e| Fault::error(format!("fmi2SetFMUstate: {e}")))?;
+        // refuse what `ParamKey::set` cannot write (it panics on an
+        // Enumeration value that is no item) and what no parameter may hold
+        // (NaN, an infinity but a torque limit's).
+        for ((k, v), &x) in keys
+            .iter()
+            .zip(self.table.params().map(|p| p.2))
+            .zip(&s.params)
+        {
+            k.check_value(x).map_err(|e| {
+                let e = if k.enumeration().is_some() {
+                    e
+                } else {
+                    format!("{}: {e}", v.name)
+                };
+                Fault::error(format!("fmi2SetFMUstate: {e}"))
+            })?;
         }
         if self.param_values() != s.params {
             for (k, &x) in keys.iter().zip(&s.params) {
@@ -784,6 +936,12 @@ impl Instance {
         Ok(())
     }
 
+    /// A state from the importer's bytes, refused (with the reason) unless
+    /// this FMU could have saved it: the GUID, the machine state (one
+    /// `fmi2GetFMUstate` can save), finite times, state and inputs
+    /// ([`Snapshot::validate`]). The parameter values are checked by
+    /// [`Instance::restore`] (`fmi2SetFMUstate`), as for a state from
+    /// `fmi2GetFMUstate`.
     pub fn deserialize(&self, bytes: &[u8]) -> Res<Saved> {
         let s = Saved::from_bytes(bytes, &self.sim.model)
             .map_err(|e| Fault::error(format!("fmi2DeSerializeFMUstate: {e}")))?;

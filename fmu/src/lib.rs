@@ -83,17 +83,28 @@ impl Component {
     }
 }
 
-/// The one entry wrapper: checks `func` against the state table in the
-/// instance's state (an out-of-order call returns `fmi2Error`, logs
-/// "`<function>` is not allowed in state `<state>`" and moves the instance
-/// to `error`), then runs `f`, catching panics.
-fn with(c: Option<Component>, func: Func, f: impl FnOnce(&mut Instance) -> Res) -> fmi2Status {
+/// The one entry wrapper: logs the call (`call`, the function's name and
+/// arguments in short) when the category `logAll` is on, checks `func`
+/// against the state table in the instance's state (an out-of-order call
+/// returns `fmi2Error`, logs "`<function>` is not allowed in state
+/// `<state>`" and moves the instance to `error`), then runs `f`, catching
+/// panics. `call` is formatted only when it is logged (no allocation
+/// otherwise).
+fn with(
+    c: Option<Component>,
+    func: Func,
+    call: std::fmt::Arguments<'_>,
+    f: impl FnOnce(&mut Instance) -> Res,
+) -> fmi2Status {
     let Some(mut c) = c else {
         // No instance, so no logger to report to.
         return fmi2Error;
     };
     let r = catch_unwind(AssertUnwindSafe(|| {
         let i = c.get();
+        if i.log_all() {
+            i.log(fmi2OK, &call.to_string());
+        }
         let r = func
             .check(i.state)
             .map_err(Fault::error)
@@ -233,19 +244,24 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::SetDebugLogging, |i| {
-        // SAFETY: (A): `categories` has `nCategories` strings.
-        let cats = unsafe { slice(categories, nCategories, "categories") }?;
-        let mut names = Vec::with_capacity(cats.len());
-        for &p in cats {
-            // SAFETY: (T): each category is a C string valid for the call.
-            let name = unsafe { c_str(p) };
-            names.push(name.ok_or_else(|| {
-                Fault::error("fmi2SetDebugLogging: a category is NULL or not UTF-8")
-            })?);
-        }
-        i.set_debug_logging(loggingOn != fmi2False, &names)
-    })
+    with(
+        c,
+        Func::SetDebugLogging,
+        format_args!("fmi2SetDebugLogging(loggingOn = {loggingOn}, nCategories = {nCategories})"),
+        |i| {
+            // SAFETY: (A): `categories` has `nCategories` strings.
+            let cats = unsafe { slice(categories, nCategories, "categories") }?;
+            let mut names = Vec::with_capacity(cats.len());
+            for &p in cats {
+                // SAFETY: (T): each category is a C string valid for the call.
+                let name = unsafe { c_str(p) };
+                names.push(name.ok_or_else(|| {
+                    Fault::error("fmi2SetDebugLogging: a category is NULL or not UTF-8")
+                })?);
+            }
+            i.set_debug_logging(loggingOn != fmi2False, &names)
+        },
+    )
 }
 
 #[no_mangle]
@@ -328,7 +344,12 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
     // SAFETY: (C): `c` is the box fmi2Instantiate leaked and is not used
     // again by the importer after this call.
     let b = unsafe { Box::from_raw(c as *mut Instance) };
-    let _ = catch_unwind(AssertUnwindSafe(move || drop(b)));
+    let _ = catch_unwind(AssertUnwindSafe(move || {
+        if b.log_all() {
+            b.log(fmi2OK, "fmi2FreeInstance()");
+        }
+        drop(b)
+    }));
 }
 
 #[no_mangle]
@@ -342,7 +363,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::SetupExperiment, |i| {
+    with(c, Func::SetupExperiment, format_args!("fmi2SetupExperiment(toleranceDefined = {toleranceDefined}, tolerance = {tolerance}, startTime = {startTime}, stopTimeDefined = {stopTimeDefined}, stopTime = {stopTime})"), |i| {
         i.setup_experiment(
             startTime,
             (stopTimeDefined != fmi2False).then_some(stopTime),
@@ -355,32 +376,40 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::EnterInitializationMode, |i| {
-        i.enter_initialization_mode()
-    })
+    with(
+        c,
+        Func::EnterInitializationMode,
+        format_args!("fmi2EnterInitializationMode()"),
+        |i| i.enter_initialization_mode(),
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::ExitInitializationMode, |i| {
-        i.exit_initialization_mode()
-    })
+    with(
+        c,
+        Func::ExitInitializationMode,
+        format_args!("fmi2ExitInitializationMode()"),
+        |i| i.exit_initialization_mode(),
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::Terminate, |i| i.terminate())
+    with(c, Func::Terminate, format_args!("fmi2Terminate()"), |i| {
+        i.terminate()
+    })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::Reset, |i| i.reset())
+    with(c, Func::Reset, format_args!("fmi2Reset()"), |i| i.reset())
 }
 
 // ---- Getting and setting variables ------------------------------------
@@ -394,13 +423,18 @@ pub unsafe extern "C" fn fmi2GetReal(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::Get, |i| {
-        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
-        let vrs = unsafe { slice(vr, nvr, "fmi2GetReal: vr") }?;
-        // SAFETY: as above; `value` is the importer's output array.
-        let out = unsafe { slice_mut(value, nvr, "fmi2GetReal: value") }?;
-        i.get_real(vrs, out)
-    })
+    with(
+        c,
+        Func::Get,
+        format_args!("fmi2GetReal(nvr = {nvr})"),
+        |i| {
+            // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+            let vrs = unsafe { slice(vr, nvr, "fmi2GetReal: vr") }?;
+            // SAFETY: as above; `value` is the importer's output array.
+            let out = unsafe { slice_mut(value, nvr, "fmi2GetReal: value") }?;
+            i.get_real(vrs, out)
+        },
+    )
 }
 
 #[no_mangle]
@@ -412,13 +446,18 @@ pub unsafe extern "C" fn fmi2GetInteger(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::Get, |i| {
-        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
-        let vrs = unsafe { slice(vr, nvr, "fmi2GetInteger: vr") }?;
-        // SAFETY: as above (only checked: nothing is written).
-        unsafe { slice_mut(value, nvr, "fmi2GetInteger: value") }?;
-        i.no_variables_of_type("Integer", vrs)
-    })
+    with(
+        c,
+        Func::Get,
+        format_args!("fmi2GetInteger(nvr = {nvr})"),
+        |i| {
+            // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+            let vrs = unsafe { slice(vr, nvr, "fmi2GetInteger: vr") }?;
+            // SAFETY: as above; `value` is the importer's output array.
+            let out = unsafe { slice_mut(value, nvr, "fmi2GetInteger: value") }?;
+            i.get_integer(vrs, out)
+        },
+    )
 }
 
 #[no_mangle]
@@ -430,13 +469,18 @@ pub unsafe extern "C" fn fmi2GetBoolean(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::Get, |i| {
-        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
-        let vrs = unsafe { slice(vr, nvr, "fmi2GetBoolean: vr") }?;
-        // SAFETY: as above (only checked: nothing is written).
-        unsafe { slice_mut(value, nvr, "fmi2GetBoolean: value") }?;
-        i.no_variables_of_type("Boolean", vrs)
-    })
+    with(
+        c,
+        Func::Get,
+        format_args!("fmi2GetBoolean(nvr = {nvr})"),
+        |i| {
+            // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+            let vrs = unsafe { slice(vr, nvr, "fmi2GetBoolean: vr") }?;
+            // SAFETY: as above (only checked: nothing is written).
+            unsafe { slice_mut(value, nvr, "fmi2GetBoolean: value") }?;
+            i.no_variables_of_type("Boolean", vrs)
+        },
+    )
 }
 
 #[no_mangle]
@@ -448,13 +492,18 @@ pub unsafe extern "C" fn fmi2GetString(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::Get, |i| {
-        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
-        let vrs = unsafe { slice(vr, nvr, "fmi2GetString: vr") }?;
-        // SAFETY: as above; `value` is the importer's output array.
-        let out = unsafe { slice_mut(value, nvr, "fmi2GetString: value") }?;
-        i.get_string(vrs, out)
-    })
+    with(
+        c,
+        Func::Get,
+        format_args!("fmi2GetString(nvr = {nvr})"),
+        |i| {
+            // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+            let vrs = unsafe { slice(vr, nvr, "fmi2GetString: vr") }?;
+            // SAFETY: as above; `value` is the importer's output array.
+            let out = unsafe { slice_mut(value, nvr, "fmi2GetString: value") }?;
+            i.get_string(vrs, out)
+        },
+    )
 }
 
 #[no_mangle]
@@ -466,13 +515,18 @@ pub unsafe extern "C" fn fmi2SetReal(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::Set, |i| {
-        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
-        let vrs = unsafe { slice(vr, nvr, "fmi2SetReal: vr") }?;
-        // SAFETY: as above.
-        let vals = unsafe { slice(value, nvr, "fmi2SetReal: value") }?;
-        i.set_real(vrs, vals)
-    })
+    with(
+        c,
+        Func::Set,
+        format_args!("fmi2SetReal(nvr = {nvr})"),
+        |i| {
+            // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+            let vrs = unsafe { slice(vr, nvr, "fmi2SetReal: vr") }?;
+            // SAFETY: as above.
+            let vals = unsafe { slice(value, nvr, "fmi2SetReal: value") }?;
+            i.set_real(vrs, vals)
+        },
+    )
 }
 
 #[no_mangle]
@@ -484,13 +538,18 @@ pub unsafe extern "C" fn fmi2SetInteger(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::Set, |i| {
-        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
-        let vrs = unsafe { slice(vr, nvr, "fmi2SetInteger: vr") }?;
-        // SAFETY: as above (only checked: nothing is read).
-        unsafe { slice(value, nvr, "fmi2SetInteger: value") }?;
-        i.no_variables_of_type("Integer", vrs)
-    })
+    with(
+        c,
+        Func::Set,
+        format_args!("fmi2SetInteger(nvr = {nvr})"),
+        |i| {
+            // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+            let vrs = unsafe { slice(vr, nvr, "fmi2SetInteger: vr") }?;
+            // SAFETY: as above.
+            let vals = unsafe { slice(value, nvr, "fmi2SetInteger: value") }?;
+            i.set_integer(vrs, vals)
+        },
+    )
 }
 
 #[no_mangle]
@@ -502,13 +561,18 @@ pub unsafe extern "C" fn fmi2SetBoolean(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::Set, |i| {
-        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
-        let vrs = unsafe { slice(vr, nvr, "fmi2SetBoolean: vr") }?;
-        // SAFETY: as above (only checked: nothing is read).
-        unsafe { slice(value, nvr, "fmi2SetBoolean: value") }?;
-        i.no_variables_of_type("Boolean", vrs)
-    })
+    with(
+        c,
+        Func::Set,
+        format_args!("fmi2SetBoolean(nvr = {nvr})"),
+        |i| {
+            // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+            let vrs = unsafe { slice(vr, nvr, "fmi2SetBoolean: vr") }?;
+            // SAFETY: as above (only checked: nothing is read).
+            unsafe { slice(value, nvr, "fmi2SetBoolean: value") }?;
+            i.no_variables_of_type("Boolean", vrs)
+        },
+    )
 }
 
 #[no_mangle]
@@ -520,13 +584,18 @@ pub unsafe extern "C" fn fmi2SetString(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::Set, |i| {
-        // SAFETY: (A): `vr` and `value` have `nvr` elements each.
-        let vrs = unsafe { slice(vr, nvr, "fmi2SetString: vr") }?;
-        // SAFETY: as above (only checked: the strings are not read).
-        unsafe { slice(value, nvr, "fmi2SetString: value") }?;
-        i.set_string(vrs)
-    })
+    with(
+        c,
+        Func::Set,
+        format_args!("fmi2SetString(nvr = {nvr})"),
+        |i| {
+            // SAFETY: (A): `vr` and `value` have `nvr` elements each.
+            let vrs = unsafe { slice(vr, nvr, "fmi2SetString: vr") }?;
+            // SAFETY: as above (only checked: the strings are not read).
+            unsafe { slice(value, nvr, "fmi2SetString: value") }?;
+            i.set_string(vrs)
+        },
+    )
 }
 
 // ---- FMU state ----------------------------------------------------------
@@ -538,25 +607,35 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::GetFMUstate, |i| {
-        // SAFETY: (P): `FMUstate` points to the importer's variable.
-        let slot = unsafe { out_ptr(FMUstate, "fmi2GetFMUstate: FMUstate") }?;
-        let state = i.save()?;
-        // SAFETY: (S) for the state `*slot` holds on entry.
-        unsafe { put_saved(slot, state) };
-        Ok(())
-    })
+    with(
+        c,
+        Func::GetFMUstate,
+        format_args!("fmi2GetFMUstate(FMUstate = {FMUstate:p})"),
+        |i| {
+            // SAFETY: (P): `FMUstate` points to the importer's variable.
+            let slot = unsafe { out_ptr(FMUstate, "fmi2GetFMUstate: FMUstate") }?;
+            let state = i.save()?;
+            // SAFETY: (S) for the state `*slot` holds on entry.
+            unsafe { put_saved(slot, state) };
+            Ok(())
+        },
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::SetFMUstate, |i| {
-        // SAFETY: (S) for `FMUstate`.
-        let s = unsafe { saved(FMUstate, "fmi2SetFMUstate: FMUstate") }?;
-        i.restore(s)
-    })
+    with(
+        c,
+        Func::SetFMUstate,
+        format_args!("fmi2SetFMUstate(FMUstate = {FMUstate:p})"),
+        |i| {
+            // SAFETY: (S) for `FMUstate`.
+            let s = unsafe { saved(FMUstate, "fmi2SetFMUstate: FMUstate") }?;
+            i.restore(s)
+        },
+    )
 }
 
 #[no_mangle]
@@ -566,17 +645,22 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::FreeFMUstate, |_| {
-        // SAFETY: (P): `FMUstate` points to the importer's variable.
-        let slot = unsafe { out_ptr(FMUstate, "fmi2FreeFMUstate: FMUstate") }?;
-        if !slot.is_null() {
-            // SAFETY: (S): `*slot` was boxed by `put_saved` and is freed once:
-            // the variable is set to NULL after.
-            drop(unsafe { Box::from_raw(*slot as *mut Saved) });
-            *slot = std::ptr::null_mut();
-        }
-        Ok(())
-    })
+    with(
+        c,
+        Func::FreeFMUstate,
+        format_args!("fmi2FreeFMUstate(FMUstate = {FMUstate:p})"),
+        |_| {
+            // SAFETY: (P): `FMUstate` points to the importer's variable.
+            let slot = unsafe { out_ptr(FMUstate, "fmi2FreeFMUstate: FMUstate") }?;
+            if !slot.is_null() {
+                // SAFETY: (S): `*slot` was boxed by `put_saved` and is freed once:
+                // the variable is set to NULL after.
+                drop(unsafe { Box::from_raw(*slot as *mut Saved) });
+                *slot = std::ptr::null_mut();
+            }
+            Ok(())
+        },
+    )
 }
 
 #[no_mangle]
@@ -587,14 +671,19 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::SerializedFMUstateSize, |_| {
-        // SAFETY: (S) for `FMUstate`.
-        let s = unsafe { saved(FMUstate, "fmi2SerializedFMUstateSize: FMUstate") }?;
-        // SAFETY: (P): `size` points to the importer's variable.
-        let out = unsafe { out_ptr(size, "fmi2SerializedFMUstateSize: size") }?;
-        *out = s.to_bytes().len();
-        Ok(())
-    })
+    with(
+        c,
+        Func::SerializedFMUstateSize,
+        format_args!("fmi2SerializedFMUstateSize(FMUstate = {FMUstate:p})"),
+        |_| {
+            // SAFETY: (S) for `FMUstate`.
+            let s = unsafe { saved(FMUstate, "fmi2SerializedFMUstateSize: FMUstate") }?;
+            // SAFETY: (P): `size` points to the importer's variable.
+            let out = unsafe { out_ptr(size, "fmi2SerializedFMUstateSize: size") }?;
+            *out = s.to_bytes().len();
+            Ok(())
+        },
+    )
 }
 
 #[no_mangle]
@@ -606,22 +695,27 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::SerializeFMUstate, |_| {
-        // SAFETY: (S) for `FMUstate`.
-        let s = unsafe { saved(FMUstate, "fmi2SerializeFMUstate: FMUstate") }?;
-        let bytes = s.to_bytes();
-        if size != bytes.len() {
-            return Err(Fault::error(format!(
+    with(
+        c,
+        Func::SerializeFMUstate,
+        format_args!("fmi2SerializeFMUstate(FMUstate = {FMUstate:p}, size = {size})"),
+        |_| {
+            // SAFETY: (S) for `FMUstate`.
+            let s = unsafe { saved(FMUstate, "fmi2SerializeFMUstate: FMUstate") }?;
+            let bytes = s.to_bytes();
+            if size != bytes.len() {
+                return Err(Fault::error(format!(
                 "fmi2SerializeFMUstate: expected size = {} (fmi2SerializedFMUstateSize), found {size}",
                 bytes.len()
             )));
-        }
-        // SAFETY: (A): `serializedState` has `size` bytes (`fmi2Byte` is
-        // `c_char`, the layout of `u8`).
-        let out = unsafe { slice_mut(serializedState as *mut u8, size, "serializedState") }?;
-        out.copy_from_slice(&bytes);
-        Ok(())
-    })
+            }
+            // SAFETY: (A): `serializedState` has `size` bytes (`fmi2Byte` is
+            // `c_char`, the layout of `u8`).
+            let out = unsafe { slice_mut(serializedState as *mut u8, size, "serializedState") }?;
+            out.copy_from_slice(&bytes);
+            Ok(())
+        },
+    )
 }
 
 #[no_mangle]
@@ -633,17 +727,22 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::DeSerializeFMUstate, |i| {
-        // SAFETY: (A): `serializedState` has `size` bytes (`fmi2Byte` is
-        // `c_char`, the layout of `u8`).
-        let bytes = unsafe { slice(serializedState as *const u8, size, "serializedState") }?;
-        // SAFETY: (P): `FMUstate` points to the importer's variable.
-        let slot = unsafe { out_ptr(FMUstate, "fmi2DeSerializeFMUstate: FMUstate") }?;
-        let state = i.deserialize(bytes)?;
-        // SAFETY: (S) for the state `*slot` holds on entry.
-        unsafe { put_saved(slot, state) };
-        Ok(())
-    })
+    with(
+        c,
+        Func::DeSerializeFMUstate,
+        format_args!("fmi2DeSerializeFMUstate(size = {size})"),
+        |i| {
+            // SAFETY: (A): `serializedState` has `size` bytes (`fmi2Byte` is
+            // `c_char`, the layout of `u8`).
+            let bytes = unsafe { slice(serializedState as *const u8, size, "serializedState") }?;
+            // SAFETY: (P): `FMUstate` points to the importer's variable.
+            let slot = unsafe { out_ptr(FMUstate, "fmi2DeSerializeFMUstate: FMUstate") }?;
+            let state = i.deserialize(bytes)?;
+            // SAFETY: (S) for the state `*slot` holds on entry.
+            unsafe { put_saved(slot, state) };
+            Ok(())
+        },
+    )
 }
 
 // ---- Optional capabilities not offered --------------------------------
@@ -660,12 +759,17 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::GetDirectionalDerivative, |_| {
-        unsupported(
-            Func::GetDirectionalDerivative,
-            "not provided (providesDirectionalDerivative=\"false\")",
-        )
-    })
+    with(
+        c,
+        Func::GetDirectionalDerivative,
+        format_args!("fmi2GetDirectionalDerivative(nUnknown = {_nUnknown}, nKnown = {_nKnown})"),
+        |_| {
+            unsupported(
+                Func::GetDirectionalDerivative,
+                "not provided (providesDirectionalDerivative=\"false\")",
+            )
+        },
+    )
 }
 
 #[no_mangle]
@@ -678,12 +782,17 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::SetRealInputDerivatives, |_| {
-        unsupported(
-            Func::SetRealInputDerivatives,
-            "inputs are held constant over a step (canInterpolateInputs=\"false\")",
-        )
-    })
+    with(
+        c,
+        Func::SetRealInputDerivatives,
+        format_args!("fmi2SetRealInputDerivatives(nvr = {_nvr})"),
+        |_| {
+            unsupported(
+                Func::SetRealInputDerivatives,
+                "inputs are held constant over a step (canInterpolateInputs=\"false\")",
+            )
+        },
+    )
 }
 
 #[no_mangle]
@@ -696,12 +805,17 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::GetRealOutputDerivatives, |_| {
-        unsupported(
-            Func::GetRealOutputDerivatives,
-            "output derivatives are not provided (maxOutputDerivativeOrder=\"0\")",
-        )
-    })
+    with(
+        c,
+        Func::GetRealOutputDerivatives,
+        format_args!("fmi2GetRealOutputDerivatives(nvr = {_nvr})"),
+        |_| {
+            unsupported(
+                Func::GetRealOutputDerivatives,
+                "output derivatives are not provided (maxOutputDerivativeOrder=\"0\")",
+            )
+        },
+    )
 }
 
 // ---- Co-simulation ------------------------------------------------------
@@ -711,11 +825,11 @@ pub unsafe extern "C" fn fmi2DoStep(
     c: fmi2Component,
     currentCommunicationPoint: fmi2Real,
     communicationStepSize: fmi2Real,
-    _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::DoStep, |i| {
+    with(c, Func::DoStep, format_args!("fmi2DoStep(currentCommunicationPoint = {currentCommunicationPoint}, communicationStepSize = {communicationStepSize}, noSetFMUStatePriorToCurrentPoint = {noSetFMUStatePriorToCurrentPoint})"), |i| {
         i.do_step(currentCommunicationPoint, communicationStepSize)
     })
 }
@@ -726,7 +840,12 @@ pub unsafe extern "C" fn fmi2DoStep(
 pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::CancelStep, |_| Ok(()))
+    with(
+        c,
+        Func::CancelStep,
+        format_args!("fmi2CancelStep()"),
+        |_| Ok(()),
+    )
 }
 
 /// For the optional functions this FMU does not provide.
@@ -755,11 +874,16 @@ pub unsafe extern "C" fn fmi2GetStatus(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::GetStatus, |_| {
-        // SAFETY: (P): `value` points to the importer's variable.
-        unsafe { out_ptr(value, "fmi2GetStatus: value") }?;
-        status_unavailable(s, "fmi2GetStatus")
-    })
+    with(
+        c,
+        Func::GetStatus,
+        format_args!("fmi2GetStatus(s = {s})"),
+        |_| {
+            // SAFETY: (P): `value` points to the importer's variable.
+            unsafe { out_ptr(value, "fmi2GetStatus: value") }?;
+            status_unavailable(s, "fmi2GetStatus")
+        },
+    )
 }
 
 #[no_mangle]
@@ -770,16 +894,21 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::GetStatus, |i| {
-        // SAFETY: (P): `value` points to the importer's variable.
-        let out = unsafe { out_ptr(value, "fmi2GetRealStatus: value") }?;
-        if s == fmi2LastSuccessfulTime {
-            *out = i.last_successful_time();
-            Ok(())
-        } else {
-            status_unavailable(s, "fmi2GetRealStatus")
-        }
-    })
+    with(
+        c,
+        Func::GetStatus,
+        format_args!("fmi2GetRealStatus(s = {s})"),
+        |i| {
+            // SAFETY: (P): `value` points to the importer's variable.
+            let out = unsafe { out_ptr(value, "fmi2GetRealStatus: value") }?;
+            if s == fmi2LastSuccessfulTime {
+                *out = i.last_successful_time();
+                Ok(())
+            } else {
+                status_unavailable(s, "fmi2GetRealStatus")
+            }
+        },
+    )
 }
 
 #[no_mangle]
@@ -790,11 +919,16 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::GetStatus, |_| {
-        // SAFETY: (P): `value` points to the importer's variable.
-        unsafe { out_ptr(value, "fmi2GetIntegerStatus: value") }?;
-        status_unavailable(s, "fmi2GetIntegerStatus")
-    })
+    with(
+        c,
+        Func::GetStatus,
+        format_args!("fmi2GetIntegerStatus(s = {s})"),
+        |_| {
+            // SAFETY: (P): `value` points to the importer's variable.
+            unsafe { out_ptr(value, "fmi2GetIntegerStatus: value") }?;
+            status_unavailable(s, "fmi2GetIntegerStatus")
+        },
+    )
 }
 
 #[no_mangle]
@@ -805,17 +939,22 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::GetStatus, |_| {
-        // SAFETY: (P): `value` points to the importer's variable.
-        let out = unsafe { out_ptr(value, "fmi2GetBooleanStatus: value") }?;
-        if s == fmi2Terminated {
-            // The slave never asks to end the simulation.
-            *out = fmi2False;
-            Ok(())
-        } else {
-            status_unavailable(s, "fmi2GetBooleanStatus")
-        }
-    })
+    with(
+        c,
+        Func::GetStatus,
+        format_args!("fmi2GetBooleanStatus(s = {s})"),
+        |_| {
+            // SAFETY: (P): `value` points to the importer's variable.
+            let out = unsafe { out_ptr(value, "fmi2GetBooleanStatus: value") }?;
+            if s == fmi2Terminated {
+                // The slave never asks to end the simulation.
+                *out = fmi2False;
+                Ok(())
+            } else {
+                status_unavailable(s, "fmi2GetBooleanStatus")
+            }
+        },
+    )
 }
 
 #[no_mangle]
@@ -826,11 +965,16 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
-    with(c, Func::GetStatus, |_| {
-        // SAFETY: (P): `value` points to the importer's variable.
-        unsafe { out_ptr(value, "fmi2GetStringStatus: value") }?;
-        status_unavailable(s, "fmi2GetStringStatus")
-    })
+    with(
+        c,
+        Func::GetStatus,
+        format_args!("fmi2GetStringStatus(s = {s})"),
+        |_| {
+            // SAFETY: (P): `value` points to the importer's variable.
+            unsafe { out_ptr(value, "fmi2GetStringStatus: value") }?;
+            status_unavailable(s, "fmi2GetStringStatus")
+        },
+    )
 }
 
 #[cfg(test)]
@@ -914,7 +1058,9 @@ mod tests {
         i.state = State::StepComplete;
         let prev = std::panic::take_hook();
         std::panic::set_hook(Box::new(|_| {}));
-        let s = with(component(c), Func::DoStep, |_| panic!("injected failure"));
+        let s = with(component(c), Func::DoStep, format_args!("test"), |_| {
+            panic!("injected failure")
+        });
         std::panic::set_hook(prev);
         assert_eq!(s, fmi2Fatal);
         let log = log.lock().unwrap().clone();
@@ -925,7 +1071,9 @@ mod tests {
             "{log:?}"
         );
         assert_eq!(instance(c).state, State::Fatal);
-        let s = with(component(c), Func::Terminate, |i| i.terminate());
+        let s = with(component(c), Func::Terminate, format_args!("test"), |i| {
+            i.terminate()
+        });
         assert_ne!(s, fmi2OK);
         free(c);
     }
@@ -943,7 +1091,7 @@ mod tests {
                 instance(c).state = s;
                 log.lock().unwrap().clear();
                 let mut ran = false;
-                let status = with(component(c), f, |_| {
+                let status = with(component(c), f, format_args!("test"), |_| {
                     ran = true;
                     Ok(())
                 });

@@ -22,6 +22,8 @@ struct Desc {
     outputs: Vec<usize>,
     initial_unknowns: Vec<usize>,
     default_experiment: BTreeMap<String, String>,
+    /// Enumeration types: items (name, value) by type name.
+    enumerations: BTreeMap<String, Vec<(String, String)>>,
 }
 
 fn attrs(e: &quick_xml::events::BytesStart) -> BTreeMap<String, String> {
@@ -46,7 +48,9 @@ fn parse(xml: &str) -> Desc {
         outputs: Vec::new(),
         initial_unknowns: Vec::new(),
         default_experiment: BTreeMap::new(),
+        enumerations: BTreeMap::new(),
     };
+    let mut simple_type = String::new();
     let mut stack: Vec<String> = Vec::new();
     loop {
         let ev = r.read_event().unwrap();
@@ -70,6 +74,14 @@ fn parse(xml: &str) -> Desc {
                 d.units.insert(a["name"].clone());
             }
             "DefaultExperiment" => d.default_experiment = a,
+            "SimpleType" => {
+                simple_type = a["name"].clone();
+                d.enumerations.insert(simple_type.clone(), Vec::new());
+            }
+            "Item" if parent == "Enumeration" => {
+                let items = d.enumerations.get_mut(&simple_type).unwrap();
+                items.push((a["name"].clone(), a["value"].clone()));
+            }
             "ScalarVariable" => d.vars.push(Sv {
                 attrs: a,
                 ..Default::default()
@@ -240,7 +252,12 @@ fn model_description_is_complete_and_legal_for_every_model() {
             de["stepSize"].parse::<f64>().unwrap(),
             model.simulation.dt_out
         );
-        assert_eq!(de["tolerance"].parse::<f64>().unwrap(), model.solver.rtol);
+        // A tolerance only for the adaptive integrator.
+        if model.solver.method == gyroflex::model::schema::Method::Dopri5 {
+            assert_eq!(de["tolerance"].parse::<f64>().unwrap(), model.solver.rtol);
+        } else {
+            assert!(!de.contains_key("tolerance"), "{p}: {de:?}");
+        }
 
         // One ScalarVariable per table entry, value reference = index.
         assert_eq!(d.vars.len(), table.variables.len(), "{p}");
@@ -280,18 +297,42 @@ fn model_description_is_complete_and_legal_for_every_model() {
                     assert!(n > 0.0 && n.is_finite(), "{p}: {name} nominal {n}");
                 }
                 if let Some(s) = sv.ty_attrs.get("start") {
-                    let x: f64 = s.parse().unwrap_or_else(|_| {
-                        assert_eq!(s, "INF", "{p}: {name} start {s}");
-                        f64::INFINITY
-                    });
+                    let x: f64 = s.parse().unwrap();
+                    assert!(x.is_finite(), "{p}: {name} start {s}");
                     if let gyroflex::parameters::FmuKind::Param(k) = tv.kind {
                         assert_eq!(x, k.get(&model.spec), "{p}: {name}");
                     }
                 }
+            } else if sv.ty == "Enumeration" {
+                // A declared type of TypeDefinitions; the start is an item.
+                let e = tv.enumeration().expect("an Enumeration parameter");
+                let ty = &sv.ty_attrs["declaredType"];
+                assert_eq!(ty, e.name, "{p}: {name}");
+                let items = &d.enumerations[ty];
+                let start = &sv.ty_attrs["start"];
+                assert!(
+                    items.iter().any(|(_, v)| v == start),
+                    "{p}: {name} start {start}"
+                );
+                assert!(!sv.ty_attrs.contains_key("unit"), "{p}: {name}");
             } else {
                 assert_eq!(sv.ty, "String", "{p}: {name}");
             }
         }
+        // solver.method and solver.formulation are Enumerations, with the
+        // model file's words as items.
+        let enums: Vec<&str> = d
+            .vars
+            .iter()
+            .filter(|v| v.ty == "Enumeration")
+            .map(|v| v.attrs["name"].as_str())
+            .collect();
+        assert_eq!(enums, ["solver.method", "solver.formulation"], "{p}");
+        let words = |ty: &str| -> Vec<String> {
+            d.enumerations[ty].iter().map(|(n, _)| n.clone()).collect()
+        };
+        assert_eq!(words("SolverMethod"), ["rk4", "dopri5"]);
+        assert_eq!(words("SolverFormulation"), ["global", "recursive", "auto"]);
         // Some nominal values exist (so the positivity check above bites).
         assert!(d.vars.iter().any(|v| v.ty_attrs.contains_key("nominal")));
 

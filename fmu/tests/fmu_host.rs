@@ -487,13 +487,13 @@ fn null_pointers_unknown_references_and_bad_values_are_errors_with_a_log_line() 
         );
         assert!(inst.env.messages().contains("unknown value reference"));
         reset_and_init();
-        // No Integer or Boolean variables.
+        // Only the Enumerations are Integer variables; no Boolean variables.
         let mut iv = [0i32];
         assert_eq!(
             (api.GetInteger)(inst.c, vr.as_ptr(), 1, iv.as_mut_ptr()),
             fmi2Error
         );
-        assert!(inst.env.messages().contains("no Integer variables"));
+        assert!(inst.env.messages().contains("is not an Integer variable"));
         reset_and_init();
         assert_eq!(
             (api.SetBoolean)(inst.c, vr.as_ptr(), 1, iv.as_ptr()),
@@ -757,8 +757,20 @@ fn resource_locations_in_every_uri_form_and_instantiation_failures() {
         let m = env.messages();
         assert!(m.contains(why), "expected \"{why}\" in {m}");
     }
-    // A corrupt model file.
-    std::fs::write(odd.join("resources/model.json"), "{ \"name\": 3 ").unwrap();
+    // A corrupt model file (with its own GUID: the GUID is compared
+    // before the text is parsed).
+    let corrupt = "{ \"name\": 3 ";
+    std::fs::write(odd.join("resources/model.json"), corrupt).unwrap();
+    let c = try_instantiate(
+        &api,
+        &env,
+        &gyroflex::fmi_meta::guid_of_json(corrupt),
+        &format!("file://{encoded}"),
+        fmi2CoSimulation,
+    );
+    assert!(c.is_null());
+    assert!(env.messages().contains("corrupt model"));
+    // With the packaged GUID it is refused for the GUID.
     let c = try_instantiate(
         &api,
         &env,
@@ -767,7 +779,7 @@ fn resource_locations_in_every_uri_form_and_instantiation_failures() {
         fmi2CoSimulation,
     );
     assert!(c.is_null());
-    assert!(env.messages().contains("corrupt model"));
+    assert!(env.messages().contains("GUID mismatch"));
 }
 
 #[test]

@@ -94,7 +94,11 @@ fn a_formulation_parameter_it_cannot_run_is_an_error_and_reset_recovers() {
     unsafe {
         assert_eq!((api.SetupExperiment)(inst.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
         assert_eq!((api.EnterInitializationMode)(inst.c), fmi2OK);
-        assert_eq!(inst.set(&[f], &[1.0]), fmi2OK);
+        // An Enumeration: set as an Integer, 1 = recursive.
+        assert_eq!(
+            (api.SetInteger)(inst.c, [f].as_ptr(), 1, [1].as_ptr()),
+            fmi2OK
+        );
         assert_eq!((api.ExitInitializationMode)(inst.c), fmi2Error);
         let log = inst.env.take();
         assert!(
