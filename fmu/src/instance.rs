@@ -11,7 +11,7 @@ use gyroflex::model::schema::Method;
 use gyroflex::model::{Model, ModelFile};
 use gyroflex::parameters::{FmuCausality, FmuKind, FmuTable, ParamKey};
 use gyroflex::simulation::Simulation;
-use gyroflex::simulation::Snapshot;
+use gyroflex::simulation::{likely_cause, Snapshot, DRIFT_WARNING};
 use std::ffi::{CStr, CString};
 
 /// A failed call: the status to return and the message to log.
@@ -841,17 +841,38 @@ impl Instance {
         if let Err(e) = self.sim.advance_to(target) {
             self.state = State::StepFailed;
             self.last_successful_time = self.sim.state().t;
+            let cause = match e.is_integration_failure() {
+                true => format!("; {}", likely_cause(&self.sim.model, self.sim.state())),
+                false => String::new(),
+            };
             return Err(Fault::discard(format!(
-                "fmi2DoStep from {cp} to {target} failed ({e}); the state is back at t = {}",
+                "fmi2DoStep from {cp} to {target} failed ({e}{cause}); the state is back at t = {}",
                 self.sim.state().t
             )));
         }
-        if let Err(e) = self.sim.evaluate() {
-            self.state = State::StepFailed;
-            self.last_successful_time = self.sim.state().t;
-            return Err(Fault::discard(format!(
-                "fmi2DoStep: the outputs at {target} cannot be evaluated: {e}"
-            )));
+        // The drift monitor (docs/reliability.md): a warning once per
+        // conserved quantity, a discard beyond the failure bound.
+        match self.sim.check_drift() {
+            Ok(drifts) => {
+                for d in drifts.into_iter().flatten() {
+                    let cause = likely_cause(&self.sim.model, self.sim.state());
+                    self.log(
+                        fmi2Warning,
+                        &format!(
+                            "fmi2DoStep: at t = {target}: {} = {:.2e} exceeds {DRIFT_WARNING:e}: the integration is inaccurate; {cause}",
+                            d.what.name(),
+                            d.value
+                        ),
+                    );
+                }
+            }
+            Err(e) => {
+                self.state = State::StepFailed;
+                self.last_successful_time = self.sim.state().t;
+                return Err(Fault::discard(format!(
+                    "fmi2DoStep: the outputs at {target}: {e}"
+                )));
+            }
         }
         self.last_successful_time = self.sim.state().t;
         Ok(())

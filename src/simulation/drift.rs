@@ -88,6 +88,26 @@ impl DriftMonitor {
         *self = DriftMonitor::default();
     }
 
+    /// Takes the reference values, unless it has them: the simulation calls
+    /// this at every evaluation, so the reference is the first evaluated
+    /// state of the run even when the first check comes after a step.
+    pub fn start(&mut self, model: &Model, q: &SystemQuantities, w_motor: f64) {
+        if self.started {
+            return;
+        }
+        self.started = true;
+        self.h0 = q.h_N;
+        self.balance0 = q.energy() - w_motor;
+        self.h = Watch {
+            on: true,
+            ..Watch::default()
+        };
+        self.e = Watch {
+            on: undamped(model),
+            ..Watch::default()
+        };
+    }
+
     /// Updates the monitor with the quantities at one output and returns
     /// the relative drift of each quantity still conserved.
     pub fn observe(
@@ -98,19 +118,7 @@ impl DriftMonitor {
         w_motor: f64,
     ) -> [Option<Drift>; 2] {
         let balance = q.energy() - w_motor;
-        if !self.started {
-            self.started = true;
-            self.h0 = q.h_N;
-            self.balance0 = balance;
-            self.h = Watch {
-                on: true,
-                ..Watch::default()
-            };
-            self.e = Watch {
-                on: undamped(model),
-                ..Watch::default()
-            };
-        }
+        self.start(model, q, w_motor);
         if any_load(inputs) {
             self.h.on = false;
             self.e.on = false;

@@ -496,6 +496,8 @@ impl Simulation {
                 let error = DynamicsError::Overflow;
                 return Err(SimError::Evaluation { t, error });
             }
+            let w = x[self.engine.layout().w_motor()];
+            self.drift.start(model, &self.quantities, w);
             self.evaluated = true;
         }
         Ok(&self.quantities)
