@@ -268,7 +268,7 @@ fn mutate_text(b: &mut Vec<u8>, rng: &mut Rng) -> String {
             b.truncate(i);
             format!("truncated to {i} bytes")
         }
-        6 | 7 | 8 => {
+        6..=8 => {
             let ns = numbers(b);
             if ns.is_empty() {
                 return "no number".into();
