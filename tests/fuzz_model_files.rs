@@ -424,7 +424,8 @@ fn write_case(case: &Case, dir: &Path) -> PathBuf {
 #[derive(Debug)]
 enum Outcome {
     Accepted,
-    Refused,
+    /// The error line.
+    Refused(String),
     Failed(String),
 }
 
@@ -479,7 +480,7 @@ fn run_check(model: &Path, dir: &Path) -> Outcome {
             let lines: Vec<&str> = stderr.lines().collect();
             let want = format!("error: {}: ", model.display());
             if lines.len() == 1 && lines[0].starts_with(&want) && stdout_len == 0 {
-                Outcome::Refused
+                Outcome::Refused(lines[0].to_string())
             } else {
                 Outcome::Failed(format!(
                     "exit 1 without one line starting {want:?}: {stderr:?}"
@@ -496,7 +497,24 @@ struct Tally {
     run: usize,
     accepted: usize,
     refused: usize,
+    /// Refusals by a limit, as not a regular file, at the initial state.
+    by_limit: usize,
+    not_regular: usize,
+    at_initial_state: usize,
     failures: Vec<String>,
+}
+
+impl Tally {
+    fn refused(&mut self, line: &str) {
+        self.refused += 1;
+        if line.contains("expected at most") || line.contains("of at most") {
+            self.by_limit += 1;
+        } else if line.contains("(a regular file)") {
+            self.not_regular += 1;
+        } else if line.contains("at its initial state") {
+            self.at_initial_state += 1;
+        }
+    }
 }
 
 #[test]
@@ -541,7 +559,7 @@ fn mutated_model_and_data_files_are_accepted_or_refused_in_one_line() {
                 t.run += 1;
                 match outcome {
                     Outcome::Accepted => t.accepted += 1,
-                    Outcome::Refused => t.refused += 1,
+                    Outcome::Refused(line) => t.refused(&line),
                     Outcome::Failed(why) => {
                         let target = std::iter::once(&case.example.model)
                             .chain(&case.example.data)
@@ -564,12 +582,15 @@ fn mutated_model_and_data_files_are_accepted_or_refused_in_one_line() {
     });
     let t = tally.into_inner().unwrap();
     println!(
-        "fuzz_model_files: seed {seed}, {} of {} cases in {:.1} s: {} accepted, {} refused in one line, {} failures",
+        "fuzz_model_files: seed {seed}, {} of {} cases in {:.1} s: {} accepted, {} refused in one line ({} by a limit, {} not a regular file, {} at the initial state), {} failures",
         t.run,
         ids.len(),
         start.elapsed().as_secs_f64(),
         t.accepted,
         t.refused,
+        t.by_limit,
+        t.not_regular,
+        t.at_initial_state,
         t.failures.len()
     );
     for f in &t.failures {
