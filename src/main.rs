@@ -3,7 +3,7 @@
 
 use clap::{Parser, Subcommand};
 use gyroflex::cli::{
-    build, check, invariants, linearize, load_model, matrices, modes, simulate, variables,
+    build, check, invariants, linearize, load_model, matrices, modes, plot, simulate, variables,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -90,6 +90,21 @@ enum Command {
         #[arg(long)]
         body: String,
         /// The JSON file to write.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Plot time histories of a result CSV: stacked panels by quantity and
+    /// unit, SVG or PNG.
+    Plot {
+        /// The result CSV (`time` first, as `simulate` and fmpy write it).
+        result: PathBuf,
+        /// Glob patterns of the columns (`*.gamma`, `bus.omega[*]`; default:
+        /// every `*.gamma`, `*.Omega` and `*.omega[*]`).
+        patterns: Vec<String>,
+        /// The model of the result, for the units of the axes.
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// The plot to write: `.svg` or `.png`.
         #[arg(short, long)]
         output: PathBuf,
     },
@@ -195,6 +210,18 @@ fn run(cli: Cli) -> Result<(), String> {
             output,
         } => {
             eprintln!("{}", invariants::run(&model, &body, &output)?);
+            Ok(())
+        }
+        Command::Plot {
+            result,
+            patterns,
+            model,
+            output,
+        } => {
+            eprintln!(
+                "{}",
+                plot::command(&result, &patterns, model.as_deref(), &output)?
+            );
             Ok(())
         }
         Command::Variables { model, json } => {

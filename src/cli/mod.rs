@@ -6,6 +6,7 @@ pub mod invariants;
 pub mod linearize;
 pub mod matrices;
 pub mod modes;
+pub mod plot;
 pub mod progress;
 pub mod simulate;
 pub mod variables;
