@@ -20,7 +20,12 @@
 
 Usage:
     python3 scripts/vibration_suppression.py [--model M.toml] [--t-end 40]
-        [--dt 0.02] [--json out.json] [--svg out.svg] [--fmu M.fmu]
+        [--dt 0.02] [--out DIR] [--json out.json] [--svg out.svg] [--fmu M.fmu]
+The plot goes to DIR/vibration_suppression.svg (DIR: --out, default a new
+temporary folder; printed on stderr), or to --svg; the JSON summary to
+--json, else to standard output. Nothing is written into the repository
+unless asked (`--svg docs/vibration_suppression.svg` regenerates the
+documentation's plot).
 Needs numpy, scipy, fmpy; GYROFLEX_BIN names the gyroflex executable
 (default target/release/gyroflex).
 """
@@ -295,8 +300,16 @@ def main(argv=None):
     ap.add_argument("--t-end", type=float, default=40.0)
     ap.add_argument("--dt", type=float, default=0.02, help="controller period [s]")
     ap.add_argument("--json", type=pathlib.Path)
-    ap.add_argument("--svg", type=pathlib.Path)
+    ap.add_argument("--svg", type=pathlib.Path,
+                    help="the plot (default: DIR/vibration_suppression.svg)")
+    ap.add_argument("--out", type=pathlib.Path,
+                    help="folder of the plot (default: a new temporary folder)")
     a = ap.parse_args(argv)
+    if a.svg is None:
+        out = a.out if a.out is not None else pathlib.Path(
+            tempfile.mkdtemp(prefix="vibration_suppression-"))
+        out.mkdir(parents=True, exist_ok=True)
+        a.svg = out / "vibration_suppression.svg"
     with tempfile.TemporaryDirectory() as tmp:
         work = pathlib.Path(tmp)
         lin = operating_point(a.model, work)
@@ -334,8 +347,8 @@ def main(argv=None):
         "max_gimbal_rate_command": float(np.abs(cmds).max()),
         "tips": tips,
     }
-    if a.svg:
-        svg_plot(t, y_open, y_closed, cmds, gimbal_names, a.svg)
+    svg_plot(t, y_open, y_closed, cmds, gimbal_names, a.svg)
+    print(f"wrote {a.svg}", file=sys.stderr)
     text = json.dumps(summary, indent=2)
     if a.json:
         a.json.write_text(text + "\n")
