@@ -50,4 +50,27 @@ if [ "$rc" = 5 ]; then
     echo "error: pytest collected no tests" >&2
     exit 1
 fi
-exit "$rc"
+[ "$rc" = 0 ] || exit "$rc"
+
+# The installed command away from the source tree: scripts/install.sh into a
+# fresh prefix, then `gyroflex build` in an empty folder (the packager finds
+# PREFIX/lib/gyroflex/libgyroflex_fmu.so) and the FMU simulated in fmpy.
+echo "== scripts/install.sh into a fresh prefix; build and simulate from elsewhere"
+prefix="$fmus/prefix"
+bash scripts/install.sh "$prefix"
+venv_python="$PWD/.venv/bin/python"
+(
+    mkdir -p "$fmus/elsewhere" && cd "$fmus/elsewhere"
+    "$prefix/bin/gyroflex" build -o bus.fmu 2>&1 | tee build.log
+    if grep -q "cargo build" build.log || ! grep -q "$prefix/lib/gyroflex/libgyroflex_fmu.so" build.log; then
+        echo "error: the installed gyroflex did not bundle the installed library" >&2
+        exit 1
+    fi
+    "$venv_python" -m fmpy simulate bus.fmu --stop-time 1 --output-interval 0.1 --output-file r.csv
+    rows=$(grep -vc '^"time"' r.csv)
+    if [ "$rows" -lt 11 ]; then
+        echo "error: fmpy wrote $rows rows of the installed FMU" >&2
+        exit 1
+    fi
+    echo "ok: installed gyroflex packaged an FMU from $PWD; fmpy simulated $rows rows"
+)

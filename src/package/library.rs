@@ -3,9 +3,13 @@
 //! The choice: the library built in the same Cargo profile as the running
 //! `gyroflex` executable, `libgyroflex_fmu.so` in the executable's folder
 //! (`target/<profile>/`, or its parent when the executable is a test binary
-//! in `target/<profile>/deps/`). When it is absent, `cargo build -p
-//! gyroflex-fmu` runs with that profile in the workspace the executable was
-//! compiled from (`CARGO_MANIFEST_DIR`, known at compile time).
+//! in `target/<profile>/deps/`); else the installed library,
+//! `PREFIX/lib/gyroflex/libgyroflex_fmu.so` for an executable
+//! `PREFIX/bin/gyroflex` (`scripts/install.sh PREFIX` puts both there), so
+//! an installed `gyroflex` packages from any folder without the source
+//! tree. When neither exists, `cargo build -p gyroflex-fmu` runs with that
+//! profile in the workspace the executable was compiled from
+//! (`CARGO_MANIFEST_DIR`, known at compile time), if it is still there.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -29,11 +33,25 @@ pub fn candidate_dirs() -> Vec<PathBuf> {
     dirs
 }
 
-/// The library next to the executable, else built with cargo.
+/// Where `scripts/install.sh PREFIX` puts the library, relative to
+/// `PREFIX` (the executable is `PREFIX/bin/gyroflex`).
+pub const INSTALLED_DIR: &str = "lib/gyroflex";
+
+/// The installed library's folder for the running executable:
+/// `PREFIX/lib/gyroflex` for `PREFIX/bin/gyroflex`.
+pub fn installed_dir() -> Option<PathBuf> {
+    let exe = std::env::current_exe().ok()?;
+    Some(exe.parent()?.parent()?.join(INSTALLED_DIR))
+}
+
+/// The library next to the executable, else the installed one, else built
+/// with cargo.
 pub fn locate() -> Result<PathBuf, String> {
     let dirs = candidate_dirs();
     if let Some(p) = dirs
         .iter()
+        .cloned()
+        .chain(installed_dir())
         .map(|d| d.join(LIBRARY_FILE))
         .find(|p| p.is_file())
     {
@@ -60,8 +78,9 @@ pub fn build_with_cargo(dir: &Path) -> Result<PathBuf, String> {
     let workspace = Path::new(env!("CARGO_MANIFEST_DIR"));
     if !workspace.join("fmu").join("Cargo.toml").is_file() {
         return Err(format!(
-            "{LIBRARY_FILE} is not next to the executable (looked in {}) and the gyroflex \
-             workspace {} it was built from is gone: build gyroflex-fmu and put {LIBRARY_FILE} there",
+            "{LIBRARY_FILE} is not next to the executable (looked in {} and PREFIX/{INSTALLED_DIR}) \
+             and the gyroflex workspace {} it was built from is gone: install with \
+             scripts/install.sh PREFIX, or pass --library",
             dir.display(),
             workspace.display()
         ));
