@@ -5,16 +5,12 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # The `fmi` crate (a second importer, in a Rust test) generates its bindings
-# with bindgen, which needs libclang. CI runs as root: install it if missing.
+# with bindgen, which needs libclang. This script installs no system package:
+# scripts/install-test-deps.sh does, as its own step.
 if ! ldconfig -p 2>/dev/null | grep -q 'libclang\(-[0-9.]*\)\?\.so'; then
-    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
-        echo "== installing libclang-dev (for bindgen in the fmi crate)"
-        apt-get update -qq
-        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libclang-dev
-    else
-        echo "error: libclang is missing; install libclang-dev" >&2
-        exit 1
-    fi
+    echo "error: libclang is missing (bindgen in the fmi crate needs it); run" >&2
+    echo "       bash scripts/install-test-deps.sh   (apt-get install libclang-dev)" >&2
+    exit 1
 fi
 
 # Release: the physics tests integrate long, tight-tolerance runs that an
