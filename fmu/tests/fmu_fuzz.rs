@@ -626,8 +626,9 @@ impl Fuzz {
     fn ordinary_call(&mut self) {
         match self.state {
             State::Instantiated if self.rng.chance(0.3) => {
-                let (s, start) = (self.t_start, self.t_start);
-                let s = unsafe { (self.api.SetupExperiment)(self.c, 0, 0.0, s, 0, 0.0) };
+                // Far from 0 too: tolerances relative to |t| show there.
+                let start = self.rng.pick(&[self.t_start, self.t_start, 1e9, -5.0]);
+                let s = unsafe { (self.api.SetupExperiment)(self.c, 0, 0.0, start, 0, 0.0) };
                 if s == fmi2OK {
                     self.t = Some(start);
                 }
@@ -643,18 +644,16 @@ impl Fuzz {
                 (2, _) => self.get_real(),
                 (_, Some(t)) => {
                     let h = self.rng.pick(&[1e-3, 0.01, 0.05]);
-                    let s = unsafe { (self.api.DoStep)(self.c, t, h, fmi2True) };
+                    // Now and then half a step away: never accepted.
+                    let wrong = self.rng.chance(0.1);
+                    let cp = if wrong { t + 0.5 * h } else { t };
+                    let s = unsafe { (self.api.DoStep)(self.c, cp, h, fmi2True) };
                     if s == fmi2OK {
-                        self.t = Some(t + h);
+                        self.t = Some(cp + h);
                     }
-                    let what = format!("fmi2DoStep({t:?}, {h:?}, 1)");
-                    self.check(
-                        Func::DoStep,
-                        what,
-                        s,
-                        Args::Fine,
-                        Next::To(State::StepComplete),
-                    );
+                    let what = format!("fmi2DoStep({cp:?}, {h:?}, 1)");
+                    let args = if wrong { Args::Bad } else { Args::Fine };
+                    self.check(Func::DoStep, what, s, args, Next::To(State::StepComplete));
                 }
             },
             _ if !self.handles.is_empty() && self.rng.chance(0.3) => self.set_state(),
