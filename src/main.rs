@@ -140,7 +140,7 @@ fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         Command::Check { model } => {
             let m = load_runnable_model(model.as_deref())?;
-            print!("{}", check::summary(&m));
+            emit(&check::summary(&m));
             Ok(())
         }
         Command::Simulate {
@@ -227,7 +227,7 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Variables { model, json } => {
             let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
-            print!("{}", variables::run(&m, json));
+            emit(&variables::run(&m, json));
             Ok(())
         }
         Command::Modes {
@@ -238,19 +238,24 @@ fn run(cli: Cli) -> Result<(), String> {
             output,
         } => {
             let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
-            print!(
-                "{}",
-                modes::run(
-                    &m,
-                    state.as_deref(),
-                    sweep.as_deref(),
-                    count,
-                    output.as_deref()
-                )?
-            );
+            emit(&modes::run(
+                &m,
+                state.as_deref(),
+                sweep.as_deref(),
+                count,
+                output.as_deref(),
+            )?);
             Ok(())
         }
     }
+}
+
+/// Writes a command's text to stdout; a reader that went away (`| head`)
+/// ends the output quietly instead of a panic (`print!` panics on EPIPE).
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
 }
 
 fn main() -> ExitCode {

@@ -5,6 +5,7 @@
 
 use gyroflex::model::Model;
 use gyroflex::parameters::{FmuCausality, FmuKind, FmuTable};
+use gyroflex::system::Inputs;
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -36,7 +37,8 @@ fn variables_json(model: &std::path::Path) -> serde_json::Value {
 
 /// Every example model: the JSON list is the FMU table, in order, with the
 /// FMI attributes of each causality and the start values of the
-/// specification (parameters), zero (inputs) or none (outputs, time).
+/// specification (parameters), the values the FMU holds (inputs) or none
+/// (outputs, time).
 #[test]
 fn the_json_list_is_the_fmu_table_with_its_starts() {
     for p in models() {
@@ -67,15 +69,24 @@ fn the_json_list_is_the_fmu_table_with_its_starts() {
                 FmuKind::Param(key) => {
                     let x = key.get(&m.spec);
                     let s = start.unwrap_or_else(|| panic!("{what}: no start"));
-                    let read = match s {
-                        "INF" => f64::INFINITY,
-                        s => s.parse::<f64>().unwrap(),
+                    // An Enumeration's start is its item's value; "no
+                    // limit" is declared as the largest double.
+                    let kind = if key.enumeration().is_some() {
+                        "Enumeration"
+                    } else {
+                        "Real"
                     };
+                    assert_eq!(row["type"], kind, "{what}");
+                    let read = s.parse::<f64>().unwrap();
+                    let x = if x == f64::INFINITY { f64::MAX } else { x };
                     assert_eq!(read, x, "{what}");
                 }
                 FmuKind::Str(key) => assert_eq!(start, Some(key.value(&m.spec).as_str())),
-                FmuKind::Var(_) if var.causality == FmuCausality::Input => {
-                    assert_eq!(start, Some("0"), "{what}")
+                FmuKind::Var(v) if var.causality == FmuCausality::Input => {
+                    // What the FMU holds after instantiation.
+                    let held = gyroflex::variables::read_input(&Inputs::new(&m), v).unwrap();
+                    let s = start.unwrap_or_else(|| panic!("{what}: no start"));
+                    assert_eq!(s.parse::<f64>().unwrap(), held, "{what}")
                 }
                 FmuKind::Var(_) => assert_eq!(start, None, "{what}"),
             }

@@ -18,7 +18,7 @@ pub struct VariableRow {
     pub value_reference: u64,
     pub causality: String,
     pub variability: String,
-    /// `Real` or `String`.
+    /// `Real`, `String` or `Enumeration`.
     #[serde(rename = "type")]
     pub kind: String,
     pub unit: Option<String>,
@@ -83,7 +83,7 @@ pub fn parse(xml: &str) -> DescribedFmu {
                 start: None,
                 description: get(&a, "description").unwrap_or_default(),
             }),
-            kind @ (b"Real" | b"String" | b"Integer" | b"Boolean") => {
+            kind @ (b"Real" | b"String" | b"Integer" | b"Boolean" | b"Enumeration") => {
                 if let Some(v) = d.variables.last_mut() {
                     v.kind = String::from_utf8_lossy(kind).into_owned();
                     v.unit = get(&a, "unit");
