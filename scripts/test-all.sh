@@ -5,12 +5,18 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # The `fmi` crate (a second importer, in a Rust test) generates its bindings
-# with bindgen, which needs libclang. This script installs no system package:
-# scripts/install-test-deps.sh does, as its own step.
+# with bindgen, which needs libclang. When it is missing this script runs
+# scripts/install-test-deps.sh, which prints apt's plan (every package it
+# would install or upgrade) before installing libclang-dev; with
+# GYROFLEX_NO_APT=1 it stops instead and says so.
 if ! ldconfig -p 2>/dev/null | grep -q 'libclang\(-[0-9.]*\)\?\.so'; then
-    echo "error: libclang is missing (bindgen in the fmi crate needs it); run" >&2
-    echo "       bash scripts/install-test-deps.sh   (apt-get install libclang-dev)" >&2
-    exit 1
+    if [ "${GYROFLEX_NO_APT:-0}" = 1 ]; then
+        echo "error: libclang is missing (bindgen in the fmi crate needs it); run" >&2
+        echo "       bash scripts/install-test-deps.sh   (apt-get install libclang-dev)" >&2
+        exit 1
+    fi
+    echo "== libclang is missing: bash scripts/install-test-deps.sh (set GYROFLEX_NO_APT=1 to stop here instead)"
+    bash scripts/install-test-deps.sh
 fi
 
 # Release: the physics tests integrate long, tight-tolerance runs that an

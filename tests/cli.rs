@@ -286,3 +286,22 @@ fn build_refuses_a_model_the_chosen_formulation_cannot_run() {
     );
     assert!(fmu.is_file());
 }
+
+/// The README's first command writes into `out/`, which a fresh clone does
+/// not have: `simulate -o DIR/FILE` makes the folder.
+#[test]
+fn simulate_makes_the_output_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("out/nested/bus.csv");
+    let out = gyroflex()
+        .args(["simulate", "--t-end", "0.2", "--quiet", "-o"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(std::fs::read_to_string(&csv).unwrap().starts_with("time,"));
+}
