@@ -2,9 +2,29 @@
 //! progress line on a terminal, redrawn a few times a second, and one
 //! summary line at the end (docs/user-guide.md §1).
 
-use super::simulate::{Progress, RunSummary};
 use std::io::Write;
 use std::time::{Duration, Instant};
+
+/// What a finished run wrote.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSummary {
+    pub rows: u64,
+    pub t_start: f64,
+    pub t_end: f64,
+    /// The largest relative drift of the angular momentum and of the
+    /// energy balance `E − W_motor` over the run (`None` where the run
+    /// does not conserve it: a load or a damper acted).
+    pub drift: [Option<f64>; 2],
+}
+
+/// Where a run is, given to the progress callback after every row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    pub t: f64,
+    pub t_start: f64,
+    pub t_end: f64,
+    pub rows: u64,
+}
 
 /// How often the progress line is redrawn at most.
 pub const REDRAW: Duration = Duration::from_millis(250);

@@ -18,26 +18,7 @@ pub struct RunOptions {
     pub inputs: Option<InputTable>,
 }
 
-/// What a finished run wrote.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RunSummary {
-    pub rows: u64,
-    pub t_start: f64,
-    pub t_end: f64,
-    /// The largest relative drift of the angular momentum and of the
-    /// energy balance `E − W_motor` over the run (`None` where the run
-    /// does not conserve it: a load or a damper acted).
-    pub drift: [Option<f64>; 2],
-}
-
-/// Where a run is, given to the progress callback after every row.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Progress {
-    pub t: f64,
-    pub t_start: f64,
-    pub t_end: f64,
-    pub rows: u64,
-}
+pub use super::progress::{Progress, RunSummary};
 
 /// What a run reports besides the CSV: the drift monitor's warnings and
 /// its progress after every row written.

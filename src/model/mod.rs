@@ -81,47 +81,49 @@ fn read_data_file(
 /// in "data/array.json" at inertia: expected …`.
 pub fn inline_data_files(spec: &mut ModelFile, model_path: &Path) -> Result<(), ModelError> {
     let mut budget = limits::MAX_DATA_BYTES_TOTAL;
-    inline_nodal_files(spec, model_path, &mut budget)?;
-    inline_sid_files(spec, model_path, &mut budget)
+    inline_flex_files(spec, model_path, &mut budget)
 }
 
-/// Reads every `flex.nodal_file` into `flex.nodal` (see
-/// [`inline_data_files`]).
-fn inline_nodal_files(
-    spec: &mut ModelFile,
-    model_path: &Path,
-    budget: &mut u64,
-) -> Result<(), ModelError> {
-    let dir = model_path.parent().unwrap_or(Path::new("."));
-    for (i, b) in spec.bodies.iter_mut().enumerate() {
-        let Some(f) = b.flex.as_mut() else { continue };
-        let Some(rel) = f.nodal_file.take() else {
-            continue;
-        };
-        let fp = format!("body[{i}].flex.nodal_file");
-        if f.nodal.is_some() {
-            return Err(ModelError::new(
-                fp,
-                "expected either nodal or nodal_file, found both",
-            ));
-        }
-        let (full, text) = read_data_file(dir, &rel, &fp, budget)?;
-        let in_file = |at: &str, msg: &str| {
-            let at = if at.is_empty() { "(root)" } else { at };
-            ModelError::new(&fp, format!("in \"{}\" at {at}: {msg}", full.display()))
-        };
-        let nodal: schema::NodalSpec =
-            load::parse_json_data(&text).map_err(|(at, msg)| in_file(&at, &msg))?;
-        limits::flex_sizes("", "modes", nodal.modes.len(), nodal.nodes.len())
-            .map_err(|e| in_file(&e.path, &e.message))?;
-        f.nodal = Some(nodal);
+/// The data file of a field that has an inline form too (`nodal` and
+/// `nodal_file`): `None` without a file, an error when both are given.
+fn file_instead_of_inline(
+    file: &mut Option<String>,
+    inline: bool,
+    fp: &str,
+    what: &str,
+) -> Result<Option<String>, ModelError> {
+    let Some(rel) = file.take() else {
+        return Ok(None);
+    };
+    if inline {
+        let msg = format!("expected either {what} or {what}_file, found both");
+        return Err(ModelError::new(fp, msg));
     }
-    Ok(())
+    Ok(Some(rel))
 }
 
-/// Reads and validates every `flex.sid_file` into `flex.sid` (see
-/// [`inline_data_files`]).
-fn inline_sid_files(
+/// Reads the data file `rel` of field `fp` and parses it as `T`; the
+/// returned closure makes an error "in FILE at PATH: …" of that field.
+fn read_data<T: serde::de::DeserializeOwned>(
+    dir: &Path,
+    rel: &str,
+    fp: &str,
+    budget: &mut u64,
+) -> Result<(T, impl Fn(&str, &str) -> ModelError), ModelError> {
+    let (full, text) = read_data_file(dir, rel, fp, budget)?;
+    let fp = fp.to_string();
+    let in_file = move |at: &str, msg: &str| {
+        let at = if at.is_empty() { "(root)" } else { at };
+        ModelError::new(&fp, format!("in \"{}\" at {at}: {msg}", full.display()))
+    };
+    let data = load::parse_json_data(&text).map_err(|(at, msg)| in_file(&at, &msg))?;
+    Ok((data, in_file))
+}
+
+/// Reads every `flex.nodal_file` into `flex.nodal` and every
+/// `flex.sid_file` into `flex.sid`, validating the SID data against the
+/// body's hinge (see [`inline_data_files`]).
+fn inline_flex_files(
     spec: &mut ModelFile,
     model_path: &Path,
     budget: &mut u64,
@@ -130,28 +132,24 @@ fn inline_sid_files(
     for (i, b) in spec.bodies.iter_mut().enumerate() {
         let hinge = nalgebra::Vector3::from(b.joint.child_frame.position);
         let Some(f) = b.flex.as_mut() else { continue };
-        let Some(rel) = f.sid_file.take() else {
-            continue;
-        };
-        let fp = format!("body[{i}].flex.sid_file");
-        if f.sid.is_some() {
-            return Err(ModelError::new(
-                fp,
-                "expected either sid or sid_file, found both",
-            ));
+        let fp = format!("body[{i}].flex.nodal_file");
+        if let Some(rel) =
+            file_instead_of_inline(&mut f.nodal_file, f.nodal.is_some(), &fp, "nodal")?
+        {
+            let (nodal, in_file): (schema::NodalSpec, _) = read_data(dir, &rel, &fp, budget)?;
+            limits::flex_sizes("", "modes", nodal.modes.len(), nodal.nodes.len())
+                .map_err(|e| in_file(&e.path, &e.message))?;
+            f.nodal = Some(nodal);
         }
-        let (full, text) = read_data_file(dir, &rel, &fp, budget)?;
-        let in_file = |at: &str, msg: &str| {
-            let at = if at.is_empty() { "(root)" } else { at };
-            ModelError::new(&fp, format!("in \"{}\" at {at}: {msg}", full.display()))
-        };
-        let sid: schema::SidSpec =
-            load::parse_json_data(&text).map_err(|(at, msg)| in_file(&at, &msg))?;
-        let body = sid::sid_body("", &sid)
-            .map_err(|e| in_file(e.path.trim_start_matches('.'), &e.message))?;
-        flex_build::constrained_modes(&body, &hinge, "nodes", "nodes")
-            .map_err(|e| in_file(&e.path, &e.message))?;
-        f.sid = Some(sid);
+        let fp = format!("body[{i}].flex.sid_file");
+        if let Some(rel) = file_instead_of_inline(&mut f.sid_file, f.sid.is_some(), &fp, "sid")? {
+            let (sid, in_file): (schema::SidSpec, _) = read_data(dir, &rel, &fp, budget)?;
+            let body = sid::sid_body("", &sid)
+                .map_err(|e| in_file(e.path.trim_start_matches('.'), &e.message))?;
+            flex_build::constrained_modes(&body, &hinge, "nodes", "nodes")
+                .map_err(|e| in_file(&e.path, &e.message))?;
+            f.sid = Some(sid);
+        }
     }
     Ok(())
 }
