@@ -251,15 +251,18 @@ fn build_refuses_a_model_the_chosen_formulation_cannot_run() {
     let lib = dir.path().join("libgyroflex_fmu.so");
     std::fs::write(&lib, b"not a library").unwrap();
     let fmu = dir.path().join("out.fmu");
-    let out = gyroflex()
-        .arg("build")
-        .arg(&model)
-        .arg("-o")
-        .arg(&fmu)
-        .arg("--library")
-        .arg(&lib)
-        .output()
-        .unwrap();
+    let build = || {
+        gyroflex()
+            .arg("build")
+            .arg(&model)
+            .arg("-o")
+            .arg(&fmu)
+            .arg("--library")
+            .arg(&lib)
+            .output()
+            .unwrap()
+    };
+    let out = build();
     let err = String::from_utf8(out.stderr).unwrap();
     assert!(!out.status.success(), "{err}");
     let want = format!("error: {}: solver.formulation: ", model.display());
@@ -270,15 +273,7 @@ fn build_refuses_a_model_the_chosen_formulation_cannot_run() {
     // The same model with the global formulation is packaged.
     let text = std::fs::read_to_string(&model).unwrap();
     std::fs::write(&model, text.replace("\"recursive\"", "\"global\"")).unwrap();
-    let out = gyroflex()
-        .arg("build")
-        .arg(&model)
-        .arg("-o")
-        .arg(&fmu)
-        .arg("--library")
-        .arg(&lib)
-        .output()
-        .unwrap();
+    let out = build();
     assert!(
         out.status.success(),
         "{}",
