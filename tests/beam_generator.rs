@@ -28,6 +28,8 @@ fn spec() -> BeamSpec {
         origin: Vector3::new(0.3, -0.2, 0.1),
         axis: Vector3::x(),
         y_axis: Vector3::y(),
+        point_masses: Vec::new(),
+        families: Default::default(),
     }
 }
 

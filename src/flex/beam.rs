@@ -52,6 +52,94 @@ pub struct BeamSpec {
     pub axis: Vector3<f64>,
     /// Unit local y (⟂ axis); local z = axis × y_axis.
     pub y_axis: Vector3<f64>,
+    /// Point masses and rotary inertias on the beam axis, part of the beam
+    /// (in its finite-element mass before the modal reduction, eq. (B.17)).
+    pub point_masses: Vec<BeamPointMass>,
+    /// The families of clamped modes kept (eq. (B.18)); the others are rigid.
+    pub families: ModeFamilies,
+}
+
+/// A mass on the beam axis at `position` from the root, with a rotary
+/// inertia diagonal in the beam's local axes (eq. (B.17)).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BeamPointMass {
+    /// Distance from the root along the axis, `0 < position ≤ length` (m).
+    pub position: f64,
+    /// Mass (kg), ≥ 0.
+    pub mass: f64,
+    /// Rotary inertia about the point in local axes `(x, y, z)` (kg m²), ≥ 0.
+    pub inertia: Vector3<f64>,
+}
+
+/// The four families of a straight beam's clamped modes, which decouple in
+/// local axes (docs/beam.md §4): axial (`u`), torsion (`θx`), bending in the
+/// local x–y plane (`v`, `θz`, stiffness `EI_z`) and in the x–z plane
+/// (`w`, `θy`, stiffness `EI_y`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ModeFamily {
+    Axial,
+    Torsion,
+    BendingXY,
+    BendingXZ,
+}
+
+impl ModeFamily {
+    /// Every family, in the order of [`ModeFamily::local_dofs`].
+    pub const ALL: [ModeFamily; 4] = [
+        ModeFamily::Axial,
+        ModeFamily::Torsion,
+        ModeFamily::BendingXY,
+        ModeFamily::BendingXZ,
+    ];
+
+    /// The family's DOFs of one node in local order `(u, v, w, θx, θy, θz)`:
+    /// deflection first, then the slope for bending.
+    pub fn local_dofs(self) -> &'static [usize] {
+        match self {
+            ModeFamily::Axial => &[0],
+            ModeFamily::Torsion => &[3],
+            ModeFamily::BendingXY => &[1, 5],
+            ModeFamily::BendingXZ => &[2, 4],
+        }
+    }
+
+    /// The model file's word for the family.
+    pub fn word(self) -> &'static str {
+        match self {
+            ModeFamily::Axial => "axial",
+            ModeFamily::Torsion => "torsion",
+            ModeFamily::BendingXY => "bending_xy",
+            ModeFamily::BendingXZ => "bending_xz",
+        }
+    }
+}
+
+/// Which mode families a beam keeps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ModeFamilies(pub [bool; 4]);
+
+impl ModeFamilies {
+    /// All four families (the default).
+    pub const ALL: ModeFamilies = ModeFamilies([true; 4]);
+
+    pub fn contains(self, f: ModeFamily) -> bool {
+        self.0[f as usize]
+    }
+
+    /// The set of the named families.
+    pub fn of(families: &[ModeFamily]) -> ModeFamilies {
+        let mut s = [false; 4];
+        for &f in families {
+            s[f as usize] = true;
+        }
+        ModeFamilies(s)
+    }
+}
+
+impl Default for ModeFamilies {
+    fn default() -> Self {
+        ModeFamilies::ALL
+    }
 }
 
 /// Assembled finite-element model of a clamped beam.
@@ -69,6 +157,16 @@ pub struct BeamFe {
     pub stiffness: DMatrix<f64>,
     /// Element length L/n (m).
     pub element_length: f64,
+    /// Local-to-body rotation `R = (x y z)` (eq. (B.8)).
+    pub rot: Matrix3<f64>,
+    /// The clamped mass and stiffness in LOCAL axes, same DOF order (the
+    /// families decouple exactly in them; [`family_modes`] solves them).
+    pub local_mass: DMatrix<f64>,
+    pub local_stiffness: DMatrix<f64>,
+    /// The rigidity of each family, indexed by [`ModeFamily`]: `EA`, `GJ`,
+    /// `EI_z` (x–y bending), `EI_y` (x–z bending), for the strain energy
+    /// (B.13d).
+    pub rigidity: [f64; 4],
 }
 
 /// Clamped natural modes.
@@ -80,6 +178,9 @@ pub struct BeamModes {
     /// 6n × n_modes, same DOF order as [`BeamFe`]. Sign: the entry of
     /// largest magnitude (first one on ties) is positive (eq. B.14).
     pub shapes: DMatrix<f64>,
+    /// The family of each mode ([`family_modes`]); empty from
+    /// [`clamped_modes`], which does not split them.
+    pub families: Vec<ModeFamily>,
 }
 
 fn check_positive(name: &str, x: f64) -> Result<(), String> {
@@ -137,6 +238,23 @@ fn validate(spec: &BeamSpec) -> Result<Matrix3<f64>, String> {
             "beam: y_axis must be perpendicular to axis (axis·y_axis = {})",
             a.dot(&y)
         ));
+    }
+    for (i, pm) in spec.point_masses.iter().enumerate() {
+        let ok = pm.position.is_finite()
+            && pm.position > 0.0
+            && pm.position <= spec.length * (1.0 + 1e-12)
+            && pm.mass.is_finite()
+            && pm.mass >= 0.0
+            && pm.inertia.iter().all(|j| j.is_finite() && *j >= 0.0);
+        if !ok {
+            return Err(format!(
+                "beam: point mass {i} needs 0 < position ≤ length, mass ≥ 0 and inertia ≥ 0, all finite (position {}, mass {}, inertia {:?})",
+                pm.position, pm.mass, pm.inertia.as_slice()
+            ));
+        }
+    }
+    if !spec.families.0.iter().any(|&f| f) {
+        return Err("beam: at least one mode family must be kept".into());
     }
     let ex = a.normalize();
     let ey = (y - ex * ex.dot(&y)).normalize();
@@ -285,26 +403,112 @@ fn scatter(global: &mut DMatrix<f64>, e: usize, a: &Mat12) {
 
 /// Free–free (unclamped) consistent mass and stiffness, size 6(n+1), node 0
 /// (the root) first, same DOF order and body-frame components as
-/// [`BeamFe`]. Useful for rigid-body checks and the floating-frame
-/// invariants; [`beam_fe`] removes the root's six DOFs from these (eq. B.11).
+/// [`BeamFe`], point masses included. Useful for rigid-body checks and the
+/// floating-frame invariants; [`beam_fe`] removes the root's six DOFs from
+/// these (eq. B.11).
 pub fn free_free_matrices(spec: &BeamSpec) -> Result<(DMatrix<f64>, DMatrix<f64>), String> {
     let r = validate(spec)?;
-    Ok(assemble(spec, &r))
+    let (m, k) = assemble_local(spec);
+    Ok((rotate_nodes(&r, &m), rotate_nodes(&r, &k)))
 }
 
-fn assemble(spec: &BeamSpec, r: &Matrix3<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+/// The free–free matrices in LOCAL axes (eq. B.10 without the rotation):
+/// the elements, then the point masses (B.17).
+fn assemble_local(spec: &BeamSpec) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = spec.n_elements;
     let l = spec.length / n as f64;
     let (k_loc, m_loc) = element_local(spec, l);
-    let (k_body, m_body) = (to_body(r, &k_loc), to_body(r, &m_loc));
     let size = 6 * (n + 1);
     let mut m = DMatrix::zeros(size, size);
     let mut k = DMatrix::zeros(size, size);
     for e in 0..n {
-        scatter(&mut m, e, &m_body);
-        scatter(&mut k, e, &k_body);
+        scatter(&mut m, e, &m_loc);
+        scatter(&mut k, e, &k_loc);
+    }
+    for pm in &spec.point_masses {
+        let (e, xi) = element_at(spec, pm.position);
+        let nmat = shape_matrix(xi, l);
+        let d = nalgebra::SVector::<f64, 6>::new(
+            pm.mass,
+            pm.mass,
+            pm.mass,
+            pm.inertia.x,
+            pm.inertia.y,
+            pm.inertia.z,
+        );
+        // M_pm = Nᵀ diag(m, m, m, J_x, J_y, J_z) N (B.17).
+        let m_pm: Mat12 = nmat.transpose() * SMatrix::<f64, 6, 6>::from_diagonal(&d) * nmat;
+        scatter(&mut m, e, &m_pm);
     }
     (m, k)
+}
+
+/// `T A Tᵀ` with `T = diag(R, …, R)`, one `R` per 3-DOF group (eq. B.9 on
+/// the assembled matrix).
+fn rotate_nodes(r: &Matrix3<f64>, a: &DMatrix<f64>) -> DMatrix<f64> {
+    let g = a.nrows() / 3;
+    let mut out = DMatrix::zeros(a.nrows(), a.ncols());
+    for i in 0..g {
+        for j in 0..g {
+            let blk = a.fixed_view::<3, 3>(3 * i, 3 * j);
+            if blk.iter().any(|v| *v != 0.0) {
+                out.fixed_view_mut::<3, 3>(3 * i, 3 * j)
+                    .copy_from(&(r * blk * r.transpose()));
+            }
+        }
+    }
+    out
+}
+
+/// The element and the fraction `ξ ∈ [0, 1]` along it of the point at
+/// `s` from the root (a point within 1e-9 of a node snaps to it, so that a
+/// mass on a node is exactly on it).
+pub fn element_at(spec: &BeamSpec, s: f64) -> (usize, f64) {
+    let n = spec.n_elements;
+    let t = (s / spec.length * n as f64).clamp(0.0, n as f64);
+    let nearest = t.round();
+    let t = if (t - nearest).abs() < 1e-9 {
+        nearest
+    } else {
+        t
+    };
+    let e = (t.floor() as usize).min(n - 1);
+    (e, t - e as f64)
+}
+
+/// The interpolation matrix `N(ξ)` (6 × 12) of an element of length `h`:
+/// the local displacement and small rotation `(u, v, w, θx, θy, θz)` at `ξ`
+/// from the element DOFs `[node a | node b]` (eq. (10.5)): axial and torsion
+/// linear, bending Hermite cubic with `θz = dv/dx`, `θy = −dw/dx`.
+pub fn shape_matrix(xi: f64, h: f64) -> SMatrix<f64, 6, 12> {
+    let (x2, x3) = (xi * xi, xi * xi * xi);
+    let hv = [
+        1.0 - 3.0 * x2 + 2.0 * x3,
+        (xi - 2.0 * x2 + x3) * h,
+        3.0 * x2 - 2.0 * x3,
+        (-x2 + x3) * h,
+    ];
+    // d/dx = (1/h) d/dξ.
+    let dv = [
+        (-6.0 * xi + 6.0 * x2) / h,
+        1.0 - 4.0 * xi + 3.0 * x2,
+        (6.0 * xi - 6.0 * x2) / h,
+        -2.0 * xi + 3.0 * x2,
+    ];
+    let mut n = SMatrix::<f64, 6, 12>::zeros();
+    for (row, dof) in [(0, 0), (3, 3)] {
+        n[(row, dof)] = 1.0 - xi;
+        n[(row, dof + 6)] = xi;
+    }
+    // (deflection, slope) DOFs of each plane and the slope sign σ (B.4).
+    for (defl, rot, dofs, sg) in [(1, 5, [1, 5, 7, 11], 1.0), (2, 4, [2, 4, 8, 10], -1.0)] {
+        let sig = [1.0, sg, 1.0, sg];
+        for a in 0..4 {
+            n[(defl, dofs[a])] = hv[a] * sig[a];
+            n[(rot, dofs[a])] = sg * dv[a] * sig[a];
+        }
+    }
+    n
 }
 
 fn clamp_root(a: &DMatrix<f64>) -> DMatrix<f64> {
@@ -312,25 +516,30 @@ fn clamp_root(a: &DMatrix<f64>) -> DMatrix<f64> {
     a.view((6, 6), (n, n)).into_owned()
 }
 
-/// Builds the clamped finite-element model (eqs. B.1–B.11): `n_elements`
+/// Builds the clamped finite-element model (eqs. B.1–B.11, B.17): `n_elements`
 /// equal 3D Euler–Bernoulli frame elements — axial and torsion with linear
 /// shape functions, two bending planes with Hermite cubics — with the
-/// consistent mass including the torsional rotary inertia ρJ; element
-/// matrices in local axes, rotated to body axes, assembled, and the root
-/// node's six DOFs removed (clamped).
+/// consistent mass including the torsional rotary inertia ρJ and the point
+/// masses; element matrices in local axes, assembled, rotated to body axes,
+/// and the root node's six DOFs removed (clamped).
 pub fn beam_fe(spec: &BeamSpec) -> Result<BeamFe, String> {
     let r = validate(spec)?;
     let n = spec.n_elements;
     let l = spec.length / n as f64;
-    let (m, k) = assemble(spec, &r);
+    let (m, k) = assemble_local(spec);
     let nodes = (0..=n)
         .map(|i| spec.origin + r.column(0) * (l * i as f64))
         .collect();
+    let (local_mass, local_stiffness) = (clamp_root(&m), clamp_root(&k));
     Ok(BeamFe {
         nodes,
-        mass: clamp_root(&m),
-        stiffness: clamp_root(&k),
+        mass: rotate_nodes(&r, &local_mass),
+        stiffness: rotate_nodes(&r, &local_stiffness),
         element_length: l,
+        rot: r,
+        local_mass,
+        local_stiffness,
+        rigidity: [spec.ea, spec.gj, spec.ei_z, spec.ei_y],
     })
 }
 
@@ -338,9 +547,14 @@ pub fn beam_fe(spec: &BeamSpec) -> Result<BeamFe, String> {
 /// (massless DOF) in the fallback of [`clamped_modes`].
 const MASSLESS_TOL: f64 = 1e-12;
 
-/// Clamped natural modes: the generalized symmetric eigenproblem
-/// `K φ = ω² M φ` (B.12), `n_modes` lowest kept, ascending, mass-normalised,
-/// each sign fixed so that its largest-magnitude entry is positive (B.14).
+/// Clamped natural modes of the body-frame matrices of `fe` (which may
+/// have been modified, e.g. `K + K_G`): the generalized symmetric
+/// eigenproblem `K φ = ω² M φ` (B.12), `n_modes` lowest kept, ascending,
+/// mass-normalised, each sign fixed so that its largest-magnitude entry is
+/// positive (B.14). The families are not separated (see [`family_modes`],
+/// which the beam generator uses). The rotation DOFs are scaled by the
+/// element length `h` (B.13c) so that every entry of the scaled matrices has
+/// the same units.
 ///
 /// Positive-definite M (ρJ > 0): Cholesky `M = L Lᵀ`, the standard problem
 /// `(L⁻¹ K L⁻ᵀ) ψ = ω² ψ` by nalgebra's `SymmetricEigen`, `φ = L⁻ᵀ ψ`
@@ -363,6 +577,225 @@ pub fn clamped_modes(fe: &BeamFe, n_modes: usize) -> Result<BeamModes, String> {
             "clamped_modes: n_modes must be in 1..={n}, got {n_modes}"
         ));
     }
+    let scale = DVector::from_fn(n, |i, _| {
+        if i % 6 < 3 {
+            1.0
+        } else {
+            1.0 / fe.element_length
+        }
+    });
+    let (lambda, phi) = scaled_eigen(m, k, &scale)?;
+    if n_modes > lambda.len() {
+        return Err(format!(
+            "clamped_modes: only {} modes of finite frequency (massless DOFs), {n_modes} requested",
+            lambda.len()
+        ));
+    }
+    let mut order: Vec<usize> = (0..lambda.len()).collect();
+    order.sort_by(|&a, &b| lambda[a].total_cmp(&lambda[b]));
+    let mut kept = Vec::with_capacity(n_modes);
+    for (j, &i) in order.iter().take(n_modes).enumerate() {
+        let (w, col) = refined(m, k, phi.column(i).into_owned(), lambda[i], j)?;
+        kept.push((w, col, ModeFamily::Axial));
+    }
+    let mut modes = collect_modes(kept, n);
+    modes.families.clear();
+    Ok(modes)
+}
+
+/// The clamped modes of a generated beam, family by family (B.18): the
+/// local-axes matrices of `fe` decouple exactly into the four families of
+/// [`ModeFamily`]; each kept family's problem is solved alone (so that a
+/// stiff family, e.g. EA or a large EI contrast, costs the others no
+/// precision), the `n_modes` lowest of all are kept, ascending, rotated to
+/// body axes, mass-normalised, sign (B.14). A family without mass (torsion
+/// with ρJ = 0 and no rotary point inertia) has no finite modes.
+pub fn family_modes(
+    fe: &BeamFe,
+    n_modes: usize,
+    families: ModeFamilies,
+) -> Result<BeamModes, String> {
+    let n = fe.local_mass.nrows();
+    if n_modes == 0 || n_modes > n {
+        return Err(format!(
+            "clamped_modes: n_modes must be in 1..={n}, got {n_modes}"
+        ));
+    }
+    let mut all: Vec<(f64, ModeFamily, DVector<f64>)> = Vec::new();
+    for fam in ModeFamily::ALL
+        .into_iter()
+        .filter(|f| families.contains(*f))
+    {
+        let dofs: Vec<usize> = (0..n / 6)
+            .flat_map(|node| fam.local_dofs().iter().map(move |d| 6 * node + d))
+            .collect();
+        let m = fe.local_mass.select_rows(&dofs).select_columns(&dofs);
+        if m.iter().all(|v| *v == 0.0) {
+            continue;
+        }
+        let k = fe.local_stiffness.select_rows(&dofs).select_columns(&dofs);
+        // Slopes scaled by h (B.13c): deflection and h·slope share units.
+        let scale = DVector::from_fn(dofs.len(), |i, _| {
+            if dofs[i] % 6 >= 3 && fam.local_dofs().len() == 2 {
+                1.0 / fe.element_length
+            } else {
+                1.0
+            }
+        });
+        let (lambda, phi) = scaled_eigen(&m, &k, &scale)?;
+        for i in 0..lambda.len() {
+            let mut col = phi.column(i).into_owned();
+            col /= (col.transpose() * &m * &col)[(0, 0)].sqrt();
+            let w2 = strain_energy(fam, fe.rigidity[fam as usize], fe.element_length, &col);
+            if !(lambda[i] > 0.0 && w2 > 0.0) {
+                return Err(format!(
+                    "clamped_modes: a {} mode has ω² = {:e} ≤ 0 (stiffness not positive definite)",
+                    fam.word(),
+                    lambda[i].min(w2)
+                ));
+            }
+            let mut full = DVector::zeros(n);
+            for (r, &d) in dofs.iter().enumerate() {
+                full[d] = col[r];
+            }
+            all.push((w2.sqrt(), fam, full));
+        }
+    }
+    if n_modes > all.len() {
+        return Err(format!(
+            "clamped_modes: only {} modes of finite frequency in the kept families, {n_modes} requested",
+            all.len()
+        ));
+    }
+    all.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let r = fe.rot;
+    let kept = all
+        .into_iter()
+        .take(n_modes)
+        .map(|(w, fam, local)| {
+            let mut body = DVector::zeros(n);
+            for g in 0..n / 3 {
+                let v = r * local.fixed_rows::<3>(3 * g);
+                body.fixed_rows_mut::<3>(3 * g).copy_from(&v);
+            }
+            (w, sign_fixed(body), fam)
+        })
+        .collect();
+    Ok(collect_modes(kept, n))
+}
+
+/// Twice the strain energy `φᵀ K φ` of a family's displacement `col`
+/// (node 1 first; the root clamped), element by element as a sum of
+/// squares (B.13d), so that the Rayleigh quotient of a smooth low mode
+/// carries no cancellation between the large entries of `K`:
+/// axial and torsion `(c/h) (d_b − d_a)²`; bending, with the slopes
+/// `s̃ = h s` (`s = θz` in x–y, `−θy` in x–z) and `Δ = d_a − d_b`,
+/// `dᵀ K_b d = (EI/h³) [3 (2Δ + s̃_a + s̃_b)² + (s̃_a − s̃_b)²]` (B.3).
+fn strain_energy(fam: ModeFamily, rigidity: f64, h: f64, col: &DVector<f64>) -> f64 {
+    let per_node = fam.local_dofs().len();
+    let nodes = col.len() / per_node;
+    let at = |node: usize, k: usize| {
+        if node == 0 {
+            0.0
+        } else {
+            col[per_node * (node - 1) + k]
+        }
+    };
+    let slope_sign = if fam == ModeFamily::BendingXZ {
+        -1.0
+    } else {
+        1.0
+    };
+    let mut sum = 0.0;
+    for e in 0..nodes {
+        if per_node == 1 {
+            let d = at(e + 1, 0) - at(e, 0);
+            sum += rigidity / h * d * d;
+        } else {
+            let delta = at(e, 0) - at(e + 1, 0);
+            let (sa, sb) = (slope_sign * h * at(e, 1), slope_sign * h * at(e + 1, 1));
+            let cubic = 2.0 * delta + sa + sb;
+            let curvature = sa - sb;
+            sum += rigidity / (h * h * h) * (3.0 * cubic * cubic + curvature * curvature);
+        }
+    }
+    sum
+}
+
+/// Mass normalisation against `M` itself and the Rayleigh quotient (B.13b):
+/// the eigenvalue of the transformed problem carries an absolute error
+/// ~ε ω_max², large relative to the low ω²; φᵀKφ has an error quadratic in
+/// the (small) eigenvector error. Returns (ω², φ).
+fn rayleigh(m: &DMatrix<f64>, k: &DMatrix<f64>, mut col: DVector<f64>) -> (f64, DVector<f64>) {
+    let mm = (col.transpose() * m * &col)[(0, 0)];
+    col /= mm.sqrt();
+    ((col.transpose() * k * &col)[(0, 0)], col)
+}
+
+/// The entry of largest magnitude (first one on ties) made positive (B.14).
+fn sign_fixed(col: DVector<f64>) -> DVector<f64> {
+    let imax = col.iamax();
+    if col[imax] < 0.0 {
+        -col
+    } else {
+        col
+    }
+}
+
+/// [`rayleigh`] and [`sign_fixed`] on mode `j` of a body-frame solve.
+fn refined(
+    m: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    col: DVector<f64>,
+    lambda: f64,
+    j: usize,
+) -> Result<(f64, DVector<f64>), String> {
+    let (lam, col) = rayleigh(m, k, col);
+    if !(lambda > 0.0 && lam > 0.0) {
+        return Err(format!(
+            "clamped_modes: mode {j} has ω² = {:e} ≤ 0 (stiffness not positive definite)",
+            lambda.min(lam)
+        ));
+    }
+    Ok((lam.sqrt(), sign_fixed(col)))
+}
+
+/// Sorts the kept modes by frequency (the refinement can swap nearly
+/// degenerate pairs by round-off) into a [`BeamModes`].
+fn collect_modes(mut kept: Vec<(f64, DVector<f64>, ModeFamily)>, n: usize) -> BeamModes {
+    kept.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut shapes = DMatrix::zeros(n, kept.len());
+    for (j, (_, col, _)) in kept.iter().enumerate() {
+        shapes.set_column(j, col);
+    }
+    BeamModes {
+        omega: kept.iter().map(|k| k.0).collect(),
+        families: kept.iter().map(|k| k.2).collect(),
+        shapes,
+    }
+}
+
+/// Eigenpairs of `K φ = λ M φ` solved in the scaled coordinates
+/// `φ = S φ̃`, `S = diag(scale)` (B.13c), by the Cholesky route or, for a
+/// singular `M`, the condensation (B.13a); `φ` returned unscaled.
+fn scaled_eigen(
+    m: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    scale: &DVector<f64>,
+) -> Result<(DVector<f64>, DMatrix<f64>), String> {
+    let ms = DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] * scale[i] * scale[j]);
+    let ks = DMatrix::from_fn(k.nrows(), k.ncols(), |i, j| k[(i, j)] * scale[i] * scale[j]);
+    let (lambda, phi) = generalized_eigen(&ms, &ks)?;
+    let phi = DMatrix::from_fn(phi.nrows(), phi.ncols(), |i, j| phi[(i, j)] * scale[i]);
+    Ok((lambda, phi))
+}
+
+/// `K φ = λ M φ` for symmetric `K` and positive semi-definite `M` (B.13,
+/// B.13a), unsorted.
+fn generalized_eigen(
+    m: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+) -> Result<(DVector<f64>, DMatrix<f64>), String> {
     let m_scale = m.diagonal().amax();
     let chol = m.clone().cholesky().filter(|c| {
         // A numerically singular M can pass Cholesky with tiny pivots;
@@ -374,7 +807,7 @@ pub fn clamped_modes(fe: &BeamFe, n_modes: usize) -> Result<BeamModes, String> {
             .fold(f64::INFINITY, |a, &d| a.min(d * d));
         piv_min > MASSLESS_TOL * m_scale
     });
-    let (lambda, phi) = match chol {
+    match chol {
         Some(c) => {
             // A = L⁻¹ K L⁻ᵀ (B.13).
             let l = c.l();
@@ -386,56 +819,14 @@ pub fn clamped_modes(fe: &BeamFe, n_modes: usize) -> Result<BeamModes, String> {
                 .ok_or("clamped_modes: Cholesky factor singular")?;
             let a = (&a + a.transpose()) * 0.5;
             let eig = SymmetricEigen::new(a);
-            let psi = eig.eigenvectors;
             let phi = l
                 .transpose()
-                .solve_upper_triangular(&psi)
+                .solve_upper_triangular(&eig.eigenvectors)
                 .ok_or("clamped_modes: Cholesky factor singular")?;
-            (eig.eigenvalues, phi)
+            Ok((eig.eigenvalues, phi))
         }
-        None => condensed_modes(m, k, m_scale)?,
-    };
-    if n_modes > lambda.len() {
-        return Err(format!(
-            "clamped_modes: only {} modes of finite frequency (massless DOFs), {n_modes} requested",
-            lambda.len()
-        ));
+        None => condensed_modes(m, k, m_scale),
     }
-    let mut order: Vec<usize> = (0..lambda.len()).collect();
-    order.sort_by(|&a, &b| lambda[a].total_cmp(&lambda[b]));
-    let mut kept: Vec<(f64, DVector<f64>)> = Vec::with_capacity(n_modes);
-    for (j, &i) in order.iter().take(n_modes).enumerate() {
-        let mut col = phi.column(i).into_owned();
-        // Mass normalisation (exact already in exact arithmetic; redone
-        // against M itself to remove the round-off of the triangular solves).
-        let mm = (col.transpose() * m * &col)[(0, 0)];
-        col /= mm.sqrt();
-        // Rayleigh-quotient refinement (B.13b): the eigenvalue of the
-        // transformed problem carries an absolute error ~ε ω_max², large
-        // relative to the low ω²; φᵀKφ has an error quadratic in the (small)
-        // eigenvector error.
-        let lam = (col.transpose() * k * &col)[(0, 0)];
-        if !(lambda[i] > 0.0 && lam > 0.0) {
-            return Err(format!(
-                "clamped_modes: mode {j} has ω² = {:e} ≤ 0 (stiffness not positive definite)",
-                lambda[i].min(lam)
-            ));
-        }
-        // Sign (B.14): the first entry of largest magnitude positive.
-        let imax = col.iamax();
-        if col[imax] < 0.0 {
-            col = -col;
-        }
-        kept.push((lam.sqrt(), col));
-    }
-    // The refinement can swap (nearly) degenerate pairs by round-off.
-    kept.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let omega = kept.iter().map(|(w, _)| *w).collect();
-    let mut shapes = DMatrix::zeros(n, n_modes);
-    for (j, (_, col)) in kept.iter().enumerate() {
-        shapes.set_column(j, col);
-    }
-    Ok(BeamModes { omega, shapes })
 }
 
 /// Fallback of [`clamped_modes`] for a singular mass matrix (B.13a).

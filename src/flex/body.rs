@@ -12,7 +12,7 @@
 //! A body given by precomputed modal invariants (SID form, §11) has no
 //! particles: its mass integrals are in [`FlexBody::invariants`].
 
-use super::beam::{beam_fe, clamped_modes, BeamFe, BeamModes, BeamSpec};
+use super::beam::{beam_fe, element_at, family_modes, shape_matrix, BeamFe, BeamModes, BeamSpec};
 use super::invariants::ModalInvariants;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
@@ -284,23 +284,14 @@ const GAUSS4: [(f64, f64); 4] = [
 /// (eq. (10.5)): axial and torsion linear, bending Hermite cubic with
 /// `θz = dv/dx`, `θy = −dw/dx`.
 fn interpolate(a: &[f64; 6], b: &[f64; 6], xi: f64, h: f64) -> (Vector3<f64>, Vector3<f64>) {
-    let (x2, x3) = (xi * xi, xi * xi * xi);
-    let h1 = 1.0 - 3.0 * x2 + 2.0 * x3;
-    let h2 = (xi - 2.0 * x2 + x3) * h;
-    let h3 = 3.0 * x2 - 2.0 * x3;
-    let h4 = (-x2 + x3) * h;
-    // Derivatives d/dx = (1/h) d/dξ.
-    let d1 = (-6.0 * xi + 6.0 * x2) / h;
-    let d2 = 1.0 - 4.0 * xi + 3.0 * x2;
-    let d3 = (6.0 * xi - 6.0 * x2) / h;
-    let d4 = -2.0 * xi + 3.0 * x2;
-    let u = (1.0 - xi) * a[0] + xi * b[0];
-    let v = h1 * a[1] + h2 * a[5] + h3 * b[1] + h4 * b[5];
-    let w = h1 * a[2] - h2 * a[4] + h3 * b[2] - h4 * b[4];
-    let tx = (1.0 - xi) * a[3] + xi * b[3];
-    let tz = d1 * a[1] + d2 * a[5] + d3 * b[1] + d4 * b[5];
-    let ty = -(d1 * a[2] - d2 * a[4] + d3 * b[2] - d4 * b[4]);
-    (Vector3::new(u, v, w), Vector3::new(tx, ty, tz))
+    let mut d = nalgebra::SVector::<f64, 12>::zeros();
+    d.fixed_rows_mut::<6>(0).copy_from_slice(a);
+    d.fixed_rows_mut::<6>(6).copy_from_slice(b);
+    let y = shape_matrix(xi, h) * d;
+    (
+        Vector3::new(y[0], y[1], y[2]),
+        Vector3::new(y[3], y[4], y[5]),
+    )
 }
 
 /// The beam as a flexible body: FE modes, particles at the Gauss points of
@@ -308,7 +299,7 @@ fn interpolate(a: &[f64; 6], b: &[f64; 6], xi: f64, h: f64) -> (Vector3<f64>, Ve
 /// and `tip`.
 pub fn beam_body(spec: &BeamSpec) -> Result<(FlexBody, BeamFe, BeamModes), String> {
     let fe = beam_fe(spec)?;
-    let modes = clamped_modes(&fe, spec.n_modes)?;
+    let modes = family_modes(&fe, spec.n_modes, spec.families)?;
     let nm = spec.n_modes;
     let x = spec.axis.normalize();
     let y = spec.y_axis.normalize();
@@ -324,7 +315,8 @@ pub fn beam_body(spec: &BeamSpec) -> Result<(FlexBody, BeamFe, BeamModes), Strin
         let next = &g_node[e] + shapes.foreshortening(e, 1.0);
         g_node.push(next);
     }
-    let particles = shapes.particles(spec, &x, &g_node);
+    let mut particles = shapes.particles(spec, &x, &g_node);
+    particles.extend(shapes.point_masses(spec, &g_node));
     let nodes = shapes.nodes(&fe, &g_node);
     let stiffness = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
         nm,
@@ -424,6 +416,33 @@ impl BeamShapes<'_> {
         particles
     }
 
+    /// The beam's point masses as particles (eq. (B.17)): at their position,
+    /// with their rotary inertia rotated to body axes and the interpolated
+    /// shapes, so that their modal mass is the FE model's.
+    fn point_masses(&self, spec: &BeamSpec, g_node: &[DMatrix<f64>]) -> Vec<Particle> {
+        let (nm, h, rot) = (self.nm, self.h, self.rot);
+        spec.point_masses
+            .iter()
+            .map(|pm| {
+                let (e, xi) = element_at(spec, pm.position);
+                let (phi, psi) = (0..nm)
+                    .map(|m| {
+                        let (d, r) = interpolate(&self.local(e, m), &self.local(e + 1, m), xi, h);
+                        (rot * d, rot * r)
+                    })
+                    .unzip();
+                Particle {
+                    r_PB_B: spec.origin + rot.column(0) * ((e as f64 + xi) * h),
+                    mass: pm.mass,
+                    I_B: rot * Matrix3::from_diagonal(&pm.inertia) * rot.transpose(),
+                    phi,
+                    psi,
+                    fs: Some(&g_node[e] + self.foreshortening(e, xi)),
+                }
+            })
+            .collect()
+    }
+
     /// The FE nodes `n0` … `n<N>`, then copies named `root` and `tip`.
     fn nodes(&self, fe: &BeamFe, g_node: &[DMatrix<f64>]) -> Vec<FlexNode> {
         let (nm, rot) = (self.nm, self.rot);
@@ -473,6 +492,8 @@ mod tests {
             origin: Vector3::new(0.2, 0.5, 0.0),
             axis: Vector3::new(0.0, 0.6, 0.8),
             y_axis: Vector3::new(1.0, 0.0, 0.0),
+            point_masses: Vec::new(),
+            families: Default::default(),
         }
     }
 

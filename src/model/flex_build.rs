@@ -1,8 +1,8 @@
 //! Validation of flexible-body data (docs/conventions.md §6) into a [`FlexBody`].
 
 use super::error::{check_finite, err, ModelError};
-use super::schema::{BeamFileSpec, FlexSpec, NodalSpec, NodeSpec};
-use crate::flex::beam::BeamSpec;
+use super::schema::{BeamFamily, BeamFileSpec, FlexSpec, NodalSpec, NodeSpec};
+use crate::flex::beam::{BeamPointMass, BeamSpec, ModeFamilies, ModeFamily};
 use crate::flex::body::{beam_body, FlexBody, FlexNode, Particle};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
@@ -348,12 +348,92 @@ fn beam_source(bp: &str, b: &BeamFileSpec) -> Result<FlexBody, ModelError> {
         origin: Vector3::from(b.origin),
         axis,
         y_axis: (y - axis * axis.dot(&y)).normalize(),
+        point_masses: beam_point_masses(bp, b)?,
+        families: beam_families(bp, b)?,
     };
     let (body, _, _) = beam_body(&spec).map_err(|e| {
         let e = e.strip_prefix("beam: ").unwrap_or(&e).to_string();
         err(bp, format!("expected a valid beam: {e}"))
     })?;
     Ok(body)
+}
+
+/// The point masses of `[body.flex.beam]` at `bp`: on the beam
+/// (`0 < position ≤ length`), mass and inertia finite and `≥ 0`.
+fn beam_point_masses(bp: &str, b: &BeamFileSpec) -> Result<Vec<BeamPointMass>, ModelError> {
+    b.point_masses
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let path = format!("{bp}.point_masses[{i}]");
+            check_finite(
+                &path,
+                &[p.position, p.mass, p.inertia[0], p.inertia[1], p.inertia[2]],
+            )?;
+            if !(p.position > 0.0 && p.position <= b.length) {
+                return Err(err(
+                    format!("{path}.position"),
+                    format!(
+                        "expected a distance from the root in (0, length = {}], found {}",
+                        b.length, p.position
+                    ),
+                ));
+            }
+            if p.mass < 0.0 || p.inertia.iter().any(|j| *j < 0.0) {
+                return Err(err(
+                    path,
+                    format!(
+                        "expected mass and inertia >= 0, found mass {} and inertia {:?}",
+                        p.mass, p.inertia
+                    ),
+                ));
+            }
+            Ok(BeamPointMass {
+                position: p.position,
+                mass: p.mass,
+                inertia: Vector3::from(p.inertia),
+            })
+        })
+        .collect()
+}
+
+/// The mode families of `[body.flex.beam]` at `bp` (all four by default),
+/// each at most once, at least one.
+fn beam_families(bp: &str, b: &BeamFileSpec) -> Result<ModeFamilies, ModelError> {
+    let Some(list) = &b.families else {
+        return Ok(ModeFamilies::ALL);
+    };
+    if list.is_empty() {
+        return Err(err(
+            format!("{bp}.families"),
+            format!(
+                "expected at least one of {}",
+                BeamFamily::ALL
+                    .iter()
+                    .map(|f| f.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    let fams: Vec<ModeFamily> = list
+        .iter()
+        .map(|f| match f {
+            BeamFamily::Axial => ModeFamily::Axial,
+            BeamFamily::Torsion => ModeFamily::Torsion,
+            BeamFamily::BendingXY => ModeFamily::BendingXY,
+            BeamFamily::BendingXZ => ModeFamily::BendingXZ,
+        })
+        .collect();
+    for (i, f) in fams.iter().enumerate() {
+        if fams[..i].contains(f) {
+            return Err(err(
+                format!("{bp}.families[{i}]"),
+                format!("expected each family once, found \"{}\" again", f.word()),
+            ));
+        }
+    }
+    Ok(ModeFamilies::of(&fams))
 }
 
 /// Modal damping `D = diag(2 ζ ω m)` (eq. (10.8)) from one ratio for all

@@ -281,6 +281,42 @@ pub struct BeamFileSpec {
     /// Local y direction in the body frame (unit, ⟂ axis).
     #[serde(default = "default_beam_y")]
     pub y_axis: [f64; 3],
+    /// Point masses and rotary inertias on the beam axis, part of the beam
+    /// (in its finite-element model before the modal reduction).
+    #[serde(default)]
+    pub point_masses: Vec<BeamPointMassSpec>,
+    /// The mode families kept (default: all four); the others are rigid.
+    #[serde(default)]
+    pub families: Option<Vec<BeamFamily>>,
+}
+
+/// A mass on a beam's axis.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeamPointMassSpec {
+    /// Distance from the root along the axis [m], `0 < position ≤ length`.
+    pub position: f64,
+    /// Mass [kg].
+    pub mass: f64,
+    /// Rotary inertia about the point in the beam's local axes (x along
+    /// the beam, y = `y_axis`, z = x × y) [kg m^2].
+    #[serde(default)]
+    pub inertia: [f64; 3],
+}
+
+file_words! {
+    /// Families of a beam's clamped modes (docs/beam.md §4).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+    pub enum BeamFamily {
+        /// Stretching along the axis.
+        Axial = "axial",
+        /// Twist about the axis.
+        Torsion = "torsion",
+        /// Bending in the local x–y plane (deflection along y, `EI_z`).
+        BendingXY = "bending_xy",
+        /// Bending in the local x–z plane (deflection along z, `EI_y`).
+        BendingXZ = "bending_xz",
+    }
 }
 
 fn default_elements() -> usize {
