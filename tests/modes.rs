@@ -344,3 +344,101 @@ fn wheel_speed_splits_the_degenerate_bending_pairs() {
     }
     assert!(last_gap > 1e-3 * pair, "split {last_gap} Hz of {pair} Hz");
 }
+
+// ---- zero judged on the problem's own frequency scale ---------------------
+
+use gyroflex::analysis::modes::quadratic_modes;
+use gyroflex::flex::beam::{beam_fe, family_modes, BeamPointMass, BeamSpec, ModeFamilies};
+
+fn names(n: usize) -> Vec<String> {
+    (0..n).map(|i| format!("x{i}")).collect()
+}
+
+/// A clamped cantilever with a tip mass, every DOF of its 20-element FE
+/// model (120 modes), given to `quadratic_modes` as `M ẍ + K x = 0`: with
+/// EA and GJ stiff (the axial family up to ~1e5 Hz, so ‖K‖/K_low ~ 1e11) and
+/// with EI = 1e8, every mode is reported — none judged rigid or zero — and
+/// each frequency equals the beam generator's family-by-family solve to
+/// 1e-10 (measured 2.6e-12 and 8e-13: the exact modal transformation with
+/// frequency-scaled coordinates keeps the low modes at relative round-off,
+/// where the coupled symmetric solve alone would be off by `ε ω_max²/ω²` ≈
+/// 4e-6); the old criterion (|λ| ≤ 1e-9 ‖A‖_F with `A` in `[x; ẋ]`) dropped
+/// the lowest pairs of both beams.
+#[test]
+fn modes_never_drops_a_mode_beside_stiff_ones() {
+    for (ei, ea, label) in [(1.4e4, 2.8e10, "EA = 2.8e10"), (1.0e8, 1.0e10, "EI = 1e8")] {
+        let spec = BeamSpec {
+            length: 10.0,
+            ei_y: ei,
+            ei_z: ei,
+            ea,
+            gj: 1.0e9,
+            mass_per_length: 1.2,
+            polar_inertia_per_length: 0.01,
+            n_elements: 20,
+            n_modes: 120,
+            origin: Vector3::zeros(),
+            axis: Vector3::x(),
+            y_axis: Vector3::y(),
+            point_masses: vec![BeamPointMass {
+                position: 10.0,
+                mass: 5.0,
+                inertia: Vector3::zeros(),
+            }],
+            families: ModeFamilies::ALL,
+        };
+        let fe = beam_fe(&spec).unwrap();
+        let reference = family_modes(&fe, 120, spec.families).unwrap();
+        let c = DMatrix::zeros(120, 120);
+        let a = quadratic_modes(&fe.mass, &c, &fe.stiffness, &names(120)).unwrap();
+        assert_eq!(a.modes.len(), 120, "{label}: {} modes", a.modes.len());
+        assert_eq!(a.zero_frequency, 0, "{label}");
+        assert!(a.aperiodic.is_empty(), "{label}: {:?}", a.aperiodic);
+        let two_pi = 2.0 * std::f64::consts::PI;
+        let mut worst = 0.0f64;
+        for (j, m) in a.modes.iter().enumerate() {
+            let want = reference.omega[j] / two_pi;
+            let rel = (m.frequency_hz / want - 1.0).abs();
+            worst = worst.max(rel);
+            assert!(
+                rel < 1e-10,
+                "{label}: mode {j}: {} Hz vs {want} Hz",
+                m.frequency_hz
+            );
+        }
+        println!("{label}: worst relative difference {worst:.2e}");
+        println!(
+            "{label}: lowest {} Hz, highest {:.3e} Hz",
+            a.modes[0].frequency_hz, a.modes[119].frequency_hz
+        );
+    }
+}
+
+/// Zero frequencies are exact structure, not a size: two unit masses joined
+/// by a spring `k` (a rigid translation and one mode at √(2k)) give one
+/// mode, two zero eigenvalues (the rigid pair, whose Jordan block round-off
+/// would split by √ε) and no aperiodic ones, for k from 1e-6 to 1e8; a
+/// negative stiffness gives the real pair ±√|k|.
+#[test]
+fn zero_frequencies_are_found_at_any_stiffness_scale() {
+    let m = DMatrix::<f64>::identity(2, 2);
+    let c = DMatrix::zeros(2, 2);
+    for k in [1e-6, 1.0, 1e8] {
+        let kk = DMatrix::from_row_slice(2, 2, &[k, -k, -k, k]);
+        let a = quadratic_modes(&m, &c, &kk, &names(2)).unwrap();
+        assert_eq!((a.modes.len(), a.zero_frequency), (1, 2), "k = {k}");
+        assert!(a.aperiodic.is_empty(), "k = {k}: {:?}", a.aperiodic);
+        let w = a.modes[0].frequency_hz * 2.0 * std::f64::consts::PI;
+        assert!((w / (2.0 * k).sqrt() - 1.0).abs() < 1e-12, "k = {k}: {w}");
+    }
+    let a = quadratic_modes(
+        &DMatrix::from_element(1, 1, 1.0),
+        &DMatrix::zeros(1, 1),
+        &DMatrix::from_element(1, 1, -4.0),
+        &names(1),
+    )
+    .unwrap();
+    assert!(a.modes.is_empty() && a.zero_frequency == 0);
+    assert_eq!(a.aperiodic.len(), 2);
+    assert!((a.aperiodic[0] + 2.0).abs() < 1e-12 && (a.aperiodic[1] - 2.0).abs() < 1e-12);
+}

@@ -13,17 +13,27 @@
 //! about a rotating state the centrifugal and Coriolis terms of `Q_nl`
 //! would add to `K` and `G`.
 //!
-//! Coordinates without stiffness (`K` row and column zero, e.g. the hinge
-//! coordinates of a free or spherical joint without springs) are cyclic:
-//! the equations depend on their rates only. They are left out of the
-//! first-order state, which removes the defective (Jordan) zero
-//! eigenvalues that would otherwise be perturbed by √ε:
+//! The quadratic problem is solved on its own frequency scale (docs/analysis.md
+//! §2.1): first the undamped problem `K φ = ω² M φ` (symmetric, Cholesky of
+//! `M`), mass-normalised `Φ`, modal coordinates `x = Φ ξ`:
 //!
-//! `y = [x_E; ẋ]`, `ẏ = A y`, `A = [[0, S_E], [−M⁻¹ K_·E, −M⁻¹ (G + D)]]`
+//! `ξ̈ + C̃ ξ̇ + Ω² ξ = 0`,  `C̃ = Φᵀ (G + D) Φ`,  `Ω = diag(ω)`.
 //!
-//! (`S_E` selects the stiff coordinates `E` of `ẋ`). `A`'s eigenvalues
+//! Modal coordinates with `ω² ≤ 1e3 n ε ω_max²` (the symmetric solve's
+//! round-off: `K` singular, e.g. the hinge coordinates of a free or
+//! spherical joint without springs, or a spring network with a rigid
+//! motion) are rigid: the equations depend on their rates only, so their
+//! positions are left out of the first-order state, which removes the
+//! defective (Jordan) zero eigenvalues that round-off would perturb by √ε.
+//! The others (`E`) enter scaled by their frequency:
+//!
+//! `y = [Ω_E ξ_E; ξ̇]`, `A = [[0, Ω_E S_E], [−S_Eᵀ Ω_E, −C̃]]`
+//!
+//! so that `‖A‖ ~ ω_max` (not `ω_max²` as in `[x; ẋ]`): an eigenvalue is
+//! zero when `|λ| ≤ 1e3 dim ε ‖A‖_F` (its round-off), which a physical
+//! mode many decades below the stiffest one is not. `A`'s eigenvalues
 //! (faer's real non-symmetric eigendecomposition) are those of the
-//! quadratic problem apart from one zero per cyclic coordinate.
+//! quadratic problem apart from one zero per rigid coordinate.
 
 use crate::dynamics::{global_matrices, Workspace};
 use crate::model::Model;
@@ -113,7 +123,42 @@ pub fn modal_analysis(model: &Model, x: &[f64]) -> Result<ModalAnalysis, String>
     quadratic_modes(&gm.m, &(&gm.g + &gm.d), &gm.k, &labels)
 }
 
-/// Modes of `M ẍ + C ẋ + K x = 0` (`M` invertible), named by `labels`.
+/// Relative round-off of the symmetric and non-symmetric eigen-solves
+/// (`1e3 · size · ε`, docs/analysis.md §2.1).
+fn roundoff(size: usize) -> f64 {
+    1e3 * size as f64 * f64::EPSILON
+}
+
+/// An undamped modal basis of `(K, M)`: the columns of `Φ = L⁻ᵀ V`
+/// (Cholesky `M = L Lᵀ`, `V` the eigenvectors of `L⁻¹ K L⁻ᵀ`), each scaled
+/// to `φᵀ M φ = 1`. It need not be exactly orthogonal: the problem is
+/// transformed with it exactly (§2.1).
+fn undamped_basis(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
+    let chol = m
+        .clone()
+        .cholesky()
+        .ok_or("the mass matrix is not positive definite")?;
+    let l = chol.l();
+    let lk = l
+        .solve_lower_triangular(k)
+        .ok_or("the mass matrix is singular")?;
+    let kh = l
+        .solve_lower_triangular(&lk.transpose())
+        .ok_or("the mass matrix is singular")?;
+    let eig = nalgebra::SymmetricEigen::new((&kh + kh.transpose()) * 0.5);
+    let mut phi = l
+        .transpose()
+        .solve_upper_triangular(&eig.eigenvectors)
+        .ok_or("the mass matrix is singular")?;
+    for mut col in phi.column_iter_mut() {
+        let mm = (col.transpose() * m * &col)[(0, 0)];
+        col /= mm.sqrt();
+    }
+    Ok(phi)
+}
+
+/// Modes of `M ẍ + C ẋ + K x = 0` (`M` symmetric positive definite, `K`
+/// symmetric), named by `labels` (see the module documentation).
 pub fn quadratic_modes(
     m: &DMatrix<f64>,
     c: &DMatrix<f64>,
@@ -121,34 +166,48 @@ pub fn quadratic_modes(
     labels: &[String],
 ) -> Result<ModalAnalysis, String> {
     let n = m.nrows();
-    let stiff: Vec<usize> = (0..n)
-        .filter(|&i| (0..n).any(|j| k[(i, j)] != 0.0 || k[(j, i)] != 0.0))
-        .collect();
-    let ne = stiff.len();
-    let minv = m
-        .clone()
+    let phi = undamped_basis(m, k)?;
+    // The problem in x = Φ ξ, exactly: M̃ ξ̈ + C̃ ξ̇ + K̃ ξ = 0.
+    let (mt, ct, kt) = (
+        phi.transpose() * m * &phi,
+        phi.transpose() * c * &phi,
+        phi.transpose() * k * &phi,
+    );
+    let mt_inv = mt
         .cholesky()
         .ok_or("the mass matrix is not positive definite")?
         .inverse();
-    let mk = -&minv * k;
-    let mc = -&minv * c;
+    // Each coordinate's frequency scale: the Rayleigh quotient √|K̃ᵢᵢ/M̃ᵢᵢ|
+    // (accurate for the low modes, whose eigenvalues from the symmetric
+    // solve carry an absolute error ~ε ω_max²).
+    let w: Vec<f64> = (0..n).map(|i| kt[(i, i)].abs().sqrt()).collect();
+    let w_max = w.iter().fold(0.0f64, |a, &b| a.max(b));
+    let rigid_below = roundoff(2 * n) * w_max;
+    let elastic: Vec<usize> = (0..n).filter(|&i| w[i] > rigid_below).collect();
+    let ne = elastic.len();
+    // y = [Ω_E ξ_E; ξ̇]: A = [[0, Ω_E S_E], [−M̃⁻¹ K̃_·E Ω_E⁻¹, −M̃⁻¹ C̃]].
+    let mk = &mt_inv * kt.select_columns(&elastic);
+    let mc = &mt_inv * &ct;
     let dim = ne + n;
     let a = faer::Mat::<f64>::from_fn(dim, dim, |i, j| match (i < ne, j < ne) {
         (true, true) => 0.0,
-        (true, false) => f64::from(j - ne == stiff[i]),
-        (false, true) => mk[(i - ne, stiff[j])],
-        (false, false) => mc[(i - ne, j - ne)],
+        (true, false) => {
+            if j - ne == elastic[i] {
+                w[elastic[i]]
+            } else {
+                0.0
+            }
+        }
+        (false, true) => -mk[(i - ne, j)] / w[elastic[j]],
+        (false, false) => -mc[(i - ne, j - ne)],
     });
-    let scale = a.norm_l2().max(f64::MIN_POSITIVE);
+    let tol = roundoff(dim) * w_max.max(mc.norm()).max(f64::MIN_POSITIVE);
     let evd = a
         .eigen()
         .map_err(|e| format!("eigendecomposition failed: {e:?}"))?;
     let s = evd.S().column_vector();
     let u = evd.U();
-    // Zero to a tolerance far above the eigenvalues' round-off (~ε‖A‖ for
-    // the semisimple zeros left after removing the cyclic coordinates) and
-    // far below any physical frequency of interest.
-    let tol = 1e-9 * scale;
+    let phi_c = phi.map(|v| Complex::new(v, 0.0));
     let mut modes = Vec::new();
     let mut zero = n - ne;
     let mut aperiodic = Vec::new();
@@ -165,11 +224,12 @@ pub fn quadratic_modes(
         if lam.im < 0.0 {
             continue;
         }
-        // x = ẋ / λ from the rate part of the eigenvector.
-        let mut shape = DVector::from_fn(n, |r, _| {
+        // ξ = ξ̇ / λ from the rate part of the eigenvector, x = Φ ξ.
+        let xi = DVector::from_fn(n, |r, _| {
             let e = u[(ne + r, i)];
             Complex::new(e.re, e.im) / lam
         });
+        let mut shape = &phi_c * xi;
         let big = shape
             .iter()
             .copied()
