@@ -127,12 +127,18 @@ enum Command {
         /// Wheel-speed sweep: <dev>.Omega=START:STOP:N or *.Omega=..., units rad/s or rpm.
         #[arg(long)]
         sweep: Option<String>,
-        /// Number of frequencies in the sweep table and plot.
+        /// Number of frequencies in the sweep table (and the lowest tracked
+        /// modes drawn).
         #[arg(long, default_value_t = 6)]
         count: usize,
-        /// SVG plot of the sweep.
+        /// Output files, by extension: .json or .csv (every eigenvalue and
+        /// labelled shape), .svg or .png (with --sweep: the Campbell
+        /// diagram). Repeat -o for several.
         #[arg(short, long)]
-        output: Option<PathBuf>,
+        output: Vec<PathBuf>,
+        /// Logarithmic frequency axis in the Campbell diagram.
+        #[arg(long)]
+        log: bool,
     },
 }
 
@@ -236,6 +242,7 @@ fn run(cli: Cli) -> Result<(), String> {
             sweep,
             count,
             output,
+            log,
         } => {
             let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
             emit(&modes::run(
@@ -243,7 +250,8 @@ fn run(cli: Cli) -> Result<(), String> {
                 state.as_deref(),
                 sweep.as_deref(),
                 count,
-                output.as_deref(),
+                &output,
+                log,
             )?);
             Ok(())
         }

@@ -5,6 +5,7 @@
 pub mod export;
 pub mod linearize;
 pub mod modes;
+pub mod tracking;
 
 use crate::dynamics::{global_matrices, Workspace};
 use crate::model::Model;

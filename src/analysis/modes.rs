@@ -69,6 +69,9 @@ pub struct ModalAnalysis {
     /// Number of zero eigenvalues of the `2n` problem (rigid-body motion:
     /// one per cyclic coordinate plus the zero rates of the rest).
     pub zero_frequency: usize,
+    /// The zero eigenvalues as computed (their round-off, within the zero
+    /// tolerance), then an exact 0 for each rigid coordinate [1/s].
+    pub zeros: Vec<Complex<f64>>,
     /// Non-zero real eigenvalues (overdamped or divergent motion) [1/s].
     pub aperiodic: Vec<f64>,
     /// Names of the coordinates `x` (per speed index).
@@ -211,10 +214,12 @@ pub fn quadratic_modes(
     let mut modes = Vec::new();
     let mut zero = n - ne;
     let mut aperiodic = Vec::new();
+    let mut zeros = Vec::new();
     for i in 0..dim {
         let lam = Complex::new(s[i].re, s[i].im);
         if lam.norm() <= tol {
             zero += 1;
+            zeros.push(lam);
             continue;
         }
         if lam.im.abs() <= tol {
@@ -268,9 +273,11 @@ pub fn quadratic_modes(
     }
     modes.sort_by(|p, q| p.frequency_hz.total_cmp(&q.frequency_hz));
     aperiodic.sort_by(f64::total_cmp);
+    zeros.extend(std::iter::repeat_n(Complex::new(0.0, 0.0), n - ne));
     Ok(ModalAnalysis {
         modes,
         zero_frequency: zero,
+        zeros,
         aperiodic,
         labels: labels.to_vec(),
     })

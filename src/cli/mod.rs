@@ -1,11 +1,13 @@
 //! The `gyroflex` command line: one module per subcommand.
 
 pub mod build;
+pub mod campbell;
 pub mod check;
 pub mod invariants;
 pub mod linearize;
 pub mod matrices;
 pub mod modes;
+pub mod modes_files;
 pub mod plot;
 pub mod progress;
 pub mod simulate;

@@ -2,8 +2,10 @@
 //! speeds with a table of the lowest frequencies and an optional SVG plot
 //! (docs/analysis.md §2).
 
+use super::{campbell, modes_files};
 use crate::analysis::modes::{modal_analysis, ModalAnalysis};
 use crate::analysis::state_index;
+use crate::analysis::tracking::track_modes;
 use crate::model::Model;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -112,7 +114,7 @@ pub fn report(a: &ModalAnalysis) -> String {
     );
     let _ = writeln!(
         s,
-        "{:>4} {:>14} {:>11}  dominant coordinates (kinetic-energy share)",
+        "{:>4} {:>22} {:>11}  dominant coordinates (kinetic-energy share)",
         "mode", "frequency [Hz]", "damping"
     );
     for (i, m) in a.modes.iter().enumerate() {
@@ -123,9 +125,9 @@ pub fn report(a: &ModalAnalysis) -> String {
             .collect();
         let _ = writeln!(
             s,
-            "{:>4} {:>14.6} {:>11.3e}  {}",
+            "{:>4} {:>22} {:>11.3e}  {}",
             i + 1,
-            m.frequency_hz,
+            format!("{:.12e}", m.frequency_hz),
             m.damping_ratio,
             dom.join(", ")
         );
@@ -154,7 +156,7 @@ pub fn sweep_table(sweep: &Sweep, results: &[ModalAnalysis], count: usize) -> St
     let head = format!("{} [{}]", sweep.name, sweep.unit);
     let _ = write!(s, "{head:>20}");
     for k in 1..=count {
-        let _ = write!(s, " {:>11}", format!("f{k} [Hz]"));
+        let _ = write!(s, " {:>19}", format!("f{k} [Hz]"));
     }
     s.push('\n');
     for (v, a) in sweep.values.iter().zip(results) {
@@ -162,10 +164,10 @@ pub fn sweep_table(sweep: &Sweep, results: &[ModalAnalysis], count: usize) -> St
         for k in 0..count {
             match a.modes.get(k) {
                 Some(m) => {
-                    let _ = write!(s, " {:>11.5}", m.frequency_hz);
+                    let _ = write!(s, " {:>19}", format!("{:.12e}", m.frequency_hz));
                 }
                 None => {
-                    let _ = write!(s, " {:>11}", "-");
+                    let _ = write!(s, " {:>19}", "-");
                 }
             }
         }
@@ -174,129 +176,81 @@ pub fn sweep_table(sweep: &Sweep, results: &[ModalAnalysis], count: usize) -> St
     s
 }
 
-/// An SVG plot of the lowest `count` frequencies against the swept speed
-/// (one line per rank, markers at the steps).
-pub fn sweep_svg(model: &str, sweep: &Sweep, results: &[ModalAnalysis], count: usize) -> String {
-    let (w, h, left, right, top, bottom) = (800.0, 500.0, 70.0, 20.0, 40.0, 50.0);
-    let (x0, x1) = (sweep.values[0], sweep.values[sweep.values.len() - 1]);
-    let fmax = results
-        .iter()
-        .flat_map(|a| a.modes.iter().take(count).map(|m| m.frequency_hz))
-        .fold(0.0, f64::max);
-    let ymax = nice_ceiling(fmax);
-    let px = |v: f64| left + (w - left - right) * (v - x0) / (x1 - x0);
-    let py = |f: f64| h - bottom - (h - top - bottom) * f / ymax;
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    for k in 0..=5 {
-        let v = x0 + (x1 - x0) * k as f64 / 5.0;
-        let _ = writeln!(
-            s,
-            r##"<line x1="{0:.1}" y1="{1}" x2="{0:.1}" y2="{2}" stroke="#ddd"/><text x="{0:.1}" y="{3}" text-anchor="middle">{v:.0}</text>"##,
-            px(v),
-            top,
-            h - bottom,
-            h - bottom + 16.0
-        );
-        let f = ymax * k as f64 / 5.0;
-        let _ = writeln!(
-            s,
-            r##"<line x1="{0}" y1="{2:.1}" x2="{1}" y2="{2:.1}" stroke="#ddd"/><text x="{3}" y="{4:.1}" text-anchor="end">{f:.3}</text>"##,
-            left,
-            w - right,
-            py(f),
-            left - 6.0,
-            py(f) + 4.0
-        );
-    }
-    let colours = [
-        "#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
-        "#bcbd22", "#17becf",
-    ];
-    for k in 0..count {
-        let pts: Vec<(f64, f64)> = sweep
-            .values
-            .iter()
-            .zip(results)
-            .filter_map(|(&v, a)| a.modes.get(k).map(|m| (px(v), py(m.frequency_hz))))
-            .collect();
-        let c = colours[k % colours.len()];
-        let p: Vec<String> = pts.iter().map(|(x, y)| format!("{x:.1},{y:.1}")).collect();
-        let _ = writeln!(
-            s,
-            r#"<polyline fill="none" stroke="{c}" stroke-width="1.5" points="{}"/>"#,
-            p.join(" ")
-        );
-        for (x, y) in &pts {
-            let _ = writeln!(s, r#"<circle cx="{x:.1}" cy="{y:.1}" r="2.5" fill="{c}"/>"#);
-        }
-    }
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="22" text-anchor="middle" font-size="14">{model}: lowest {count} gyroelastic frequencies vs {}</text>"#,
-        w / 2.0,
-        sweep.name
-    );
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="{}" text-anchor="middle">{} [{}]</text>"#,
-        (left + w - right) / 2.0,
-        h - 12.0,
-        sweep.name,
-        sweep.unit
-    );
-    let _ = writeln!(
-        s,
-        r#"<text x="16" y="{}" text-anchor="middle" transform="rotate(-90 16 {})">frequency [Hz]</text>"#,
-        h / 2.0,
-        h / 2.0
-    );
-    s.push_str("</svg>\n");
-    s
+/// What `-o FILE` writes, by the file's extension.
+enum OutputKind {
+    Json,
+    Csv,
+    Plot,
 }
 
-fn nice_ceiling(v: f64) -> f64 {
-    if v <= 0.0 {
-        return 1.0;
+fn output_kind(p: &Path) -> Result<OutputKind, String> {
+    match p.extension().and_then(|x| x.to_str()) {
+        Some("json") => Ok(OutputKind::Json),
+        Some("csv") => Ok(OutputKind::Csv),
+        Some("svg") | Some("png") => Ok(OutputKind::Plot),
+        _ => Err(format!(
+            "{}: expected .json or .csv (the eigenvalues and shapes) or, with --sweep, .svg or .png (the Campbell diagram)",
+            p.display()
+        )),
     }
-    let p = 10f64.powf(v.log10().floor());
-    for m in [1.0, 2.0, 2.5, 5.0, 10.0] {
-        if m * p >= v {
-            return m * p;
-        }
-    }
-    10.0 * p
 }
 
-/// The `modes` subcommand: the report (or sweep table) as text; the plot
-/// is written to `output` (a sweep only).
+fn write_file(p: &Path, text: &str) -> Result<(), String> {
+    std::fs::write(p, text).map_err(|e| format!("{}: cannot write: {e}", p.display()))
+}
+
+/// The `modes` subcommand: the report (or sweep table) as text; each
+/// `outputs` file by its extension — `.json`/`.csv` every eigenvalue and
+/// shape, `.svg`/`.png` the Campbell diagram of a sweep (`log`: a
+/// logarithmic frequency axis).
 pub fn run(
     model: &Model,
     state: Option<&Path>,
     sweep: Option<&str>,
     count: usize,
-    output: Option<&Path>,
+    outputs: &[std::path::PathBuf],
+    log: bool,
 ) -> Result<String, String> {
+    let kinds = outputs
+        .iter()
+        .map(|p| output_kind(p))
+        .collect::<Result<Vec<_>, _>>()?;
     let s = super::matrices::load_state(model, state)?;
-    match sweep {
-        None => {
-            if output.is_some() {
-                return Err("-o (the plot) needs --sweep".into());
-            }
-            Ok(report(&modal_analysis(model, &s.x)?))
+    let Some(spec) = sweep else {
+        if let Some(p) = outputs
+            .iter()
+            .zip(&kinds)
+            .find_map(|(p, k)| matches!(k, OutputKind::Plot).then_some(p))
+        {
+            return Err(format!(
+                "{}: the Campbell diagram needs --sweep",
+                p.display()
+            ));
         }
-        Some(spec) => {
-            let sw = parse_sweep(model, spec)?;
-            let results = run_sweep(model, &s.x, &sw)?;
-            if let Some(p) = output {
-                std::fs::write(p, sweep_svg(&model.name, &sw, &results, count))
-                    .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+        let a = modal_analysis(model, &s.x)?;
+        for (p, k) in outputs.iter().zip(&kinds) {
+            match k {
+                OutputKind::Json => write_file(p, &modes_files::single_json(&model.name, &a))?,
+                OutputKind::Csv => write_file(p, &modes_files::single_csv(&a))?,
+                OutputKind::Plot => {}
             }
-            Ok(sweep_table(&sw, &results, count))
+        }
+        return Ok(report(&a));
+    };
+    let sw = parse_sweep(model, spec)?;
+    let results = run_sweep(model, &s.x, &sw)?;
+    let tracks = track_modes(&results);
+    for (p, k) in outputs.iter().zip(&kinds) {
+        match k {
+            OutputKind::Json => write_file(
+                p,
+                &modes_files::sweep_json(&model.name, &sw, &results, &tracks),
+            )?,
+            OutputKind::Csv => write_file(p, &modes_files::sweep_csv(&sw, &results, &tracks))?,
+            OutputKind::Plot => {
+                campbell::write(p, &model.name, &sw, &results, &tracks, count, log)?
+            }
         }
     }
+    Ok(sweep_table(&sw, &results, count))
 }

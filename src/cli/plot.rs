@@ -267,6 +267,12 @@ fn draw<DB: DrawingBackend>(
     root.present().map_err(|e| e.to_string())
 }
 
+/// Registers the embedded DejaVu Sans as plotters' "sans-serif".
+pub fn register_font() -> Result<(), String> {
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| "cannot read the embedded font".to_string())
+}
+
 /// Plots `csv` (its text) to `out` (`.svg` or `.png`); returns what it
 /// wrote, and a note when the series were capped.
 pub fn run(
@@ -292,8 +298,7 @@ pub fn run(
     };
     let panels = panels(&data.names, &chosen, &unit);
     let size = (1000, 40 + 240 * panels.len() as u32);
-    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-        .map_err(|_| "cannot read the embedded font")?;
+    register_font()?;
     match out.extension().and_then(|x| x.to_str()) {
         Some("svg") => draw(
             SVGBackend::new(out, size).into_drawing_area(),
