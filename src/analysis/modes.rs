@@ -36,6 +36,7 @@
 //! quadratic problem apart from one zero per rigid coordinate.
 
 use crate::dynamics::{global_matrices, Workspace};
+use crate::math::definite_eigen::definite_eigen;
 use crate::model::Model;
 use crate::system::Inputs;
 use nalgebra::{Complex, DMatrix, DVector};
@@ -141,18 +142,7 @@ fn undamped_basis(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<DMatrix<f64>, St
         .clone()
         .cholesky()
         .ok_or("the mass matrix is not positive definite")?;
-    let l = chol.l();
-    let lk = l
-        .solve_lower_triangular(k)
-        .ok_or("the mass matrix is singular")?;
-    let kh = l
-        .solve_lower_triangular(&lk.transpose())
-        .ok_or("the mass matrix is singular")?;
-    let eig = nalgebra::SymmetricEigen::new((&kh + kh.transpose()) * 0.5);
-    let mut phi = l
-        .transpose()
-        .solve_upper_triangular(&eig.eigenvectors)
-        .ok_or("the mass matrix is singular")?;
+    let (_, mut phi) = definite_eigen(&chol.l(), k).ok_or("the mass matrix is singular")?;
     for mut col in phi.column_iter_mut() {
         let mm = (col.transpose() * m * &col)[(0, 0)];
         col /= mm.sqrt();

@@ -19,6 +19,7 @@
 //! `θz = +dv/dx` (bending about z, stiffness `ei_z`), in the x–z plane
 //! `θy = −dw/dx` (bending about y, stiffness `ei_y`).
 
+use crate::math::definite_eigen::definite_eigen;
 use nalgebra::{DMatrix, DVector, Matrix3, SMatrix, SymmetricEigen, Vector3};
 
 /// 12 × 12 element matrix in local or body axes.
@@ -543,6 +544,8 @@ pub fn beam_fe(spec: &BeamSpec) -> Result<BeamFe, String> {
     })
 }
 
+const SINGULAR: &str = "clamped_modes: Cholesky factor singular";
+
 /// Relative threshold below which an eigenvalue of M counts as zero
 /// (massless DOF) in the fallback of [`clamped_modes`].
 const MASSLESS_TOL: f64 = 1e-12;
@@ -808,23 +811,7 @@ fn generalized_eigen(
         piv_min > MASSLESS_TOL * m_scale
     });
     match chol {
-        Some(c) => {
-            // A = L⁻¹ K L⁻ᵀ (B.13).
-            let l = c.l();
-            let lk = l
-                .solve_lower_triangular(k)
-                .ok_or("clamped_modes: Cholesky factor singular")?;
-            let a = l
-                .solve_lower_triangular(&lk.transpose())
-                .ok_or("clamped_modes: Cholesky factor singular")?;
-            let a = (&a + a.transpose()) * 0.5;
-            let eig = SymmetricEigen::new(a);
-            let phi = l
-                .transpose()
-                .solve_upper_triangular(&eig.eigenvectors)
-                .ok_or("clamped_modes: Cholesky factor singular")?;
-            Ok((eig.eigenvalues, phi))
-        }
+        Some(c) => definite_eigen(&c.l(), k).ok_or_else(|| SINGULAR.to_string()),
         None => condensed_modes(m, k, m_scale),
     }
 }
@@ -876,20 +863,9 @@ fn condensed_modes(
     let chol = ((&mt + mt.transpose()) * 0.5)
         .cholesky()
         .ok_or("clamped_modes: reduced mass matrix not positive definite")?;
-    let l = chol.l();
-    let lk = l
-        .solve_lower_triangular(&kt)
-        .ok_or("clamped_modes: Cholesky factor singular")?;
-    let a = l
-        .solve_lower_triangular(&lk.transpose())
-        .ok_or("clamped_modes: Cholesky factor singular")?;
-    let eig = SymmetricEigen::new((&a + a.transpose()) * 0.5);
-    let coeff = l
-        .transpose()
-        .solve_upper_triangular(&eig.eigenvectors)
-        .ok_or("clamped_modes: Cholesky factor singular")?;
+    let (lambda, coeff) = definite_eigen(&chol.l(), &kt).ok_or(SINGULAR)?;
     let phi = &t * coeff;
-    Ok((eig.eigenvalues, phi))
+    Ok((lambda, phi))
 }
 
 /// Geometric (stress) stiffness for a given axial force in each element

@@ -1,6 +1,7 @@
 //! Small rotation and linear-algebra helpers with the project's conventions.
 
 pub mod cholesky;
+pub mod definite_eigen;
 pub mod rotation;
 
 pub use nalgebra::{Matrix3, Vector3};
