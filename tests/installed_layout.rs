@@ -38,3 +38,32 @@ fn an_installed_gyroflex_bundles_the_installed_library_from_any_folder() {
         .unwrap();
     assert_eq!(so, marker);
 }
+
+/// Without its library an installed `gyroflex` (outside any Cargo target
+/// folder) neither runs cargo nor reads the source tree it was compiled
+/// from: it fails, naming every place it looked.
+#[test]
+fn an_installed_gyroflex_without_its_library_says_where_it_looked() {
+    let prefix = tempfile::tempdir().unwrap();
+    let bin = prefix.path().join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let exe = bin.join("gyroflex");
+    std::fs::copy(env!("CARGO_BIN_EXE_gyroflex"), &exe).unwrap();
+    let elsewhere = tempfile::tempdir().unwrap();
+    let out = Command::new(&exe)
+        .args(["build", "-o", "x.fmu"])
+        .current_dir(elsewhere.path())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(!err.contains("cargo build"), "{err}");
+    assert!(!err.contains(env!("CARGO_MANIFEST_DIR")), "{err}");
+    for looked in [
+        bin.join("libgyroflex_fmu.so"),
+        prefix.path().join("lib/gyroflex/libgyroflex_fmu.so"),
+    ] {
+        assert!(err.contains(&looked.display().to_string()), "{err}");
+    }
+    assert!(!elsewhere.path().join("x.fmu").exists());
+}

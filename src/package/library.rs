@@ -7,9 +7,12 @@
 //! `PREFIX/lib/gyroflex/libgyroflex_fmu.so` for an executable
 //! `PREFIX/bin/gyroflex` (`scripts/install.sh PREFIX` puts both there), so
 //! an installed `gyroflex` packages from any folder without the source
-//! tree. When neither exists, `cargo build -p gyroflex-fmu` runs with that
-//! profile in the workspace the executable was compiled from
-//! (`CARGO_MANIFEST_DIR`, known at compile time), if it is still there.
+//! tree. When neither exists and the executable runs from a Cargo target
+//! folder (its profile folder holds Cargo's `.fingerprint` bookkeeping),
+//! `cargo build -p gyroflex-fmu` runs with that profile in the workspace the
+//! executable was compiled from (`CARGO_MANIFEST_DIR`, known at compile
+//! time). An installed executable never touches that source path: without
+//! its library it fails with a message naming every place it looked.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -44,24 +47,41 @@ pub fn installed_dir() -> Option<PathBuf> {
     Some(exe.parent()?.parent()?.join(INSTALLED_DIR))
 }
 
-/// The library next to the executable, else the installed one, else built
-/// with cargo.
+/// Whether `dir` (the profile folder `target/<profile>` of
+/// [`candidate_dirs`]) is a folder Cargo builds into: Cargo keeps its
+/// `.fingerprint` records there, an install prefix has none.
+pub fn is_cargo_profile_dir(dir: &Path) -> bool {
+    dir.join(".fingerprint").is_dir()
+}
+
+/// The library next to the executable, else the installed one, else (for an
+/// executable in a Cargo target folder only) built with cargo.
 pub fn locate() -> Result<PathBuf, String> {
     let dirs = candidate_dirs();
-    if let Some(p) = dirs
+    let looked: Vec<PathBuf> = dirs
         .iter()
         .cloned()
         .chain(installed_dir())
         .map(|d| d.join(LIBRARY_FILE))
-        .find(|p| p.is_file())
-    {
-        return Ok(p);
+        .collect();
+    if let Some(p) = looked.iter().find(|p| p.is_file()) {
+        return Ok(p.clone());
     }
-    let dir = dirs
-        .last()
-        .ok_or("cannot find the running executable's folder")?
-        .clone();
-    build_with_cargo(&dir)
+    match dirs.last() {
+        Some(dir) if is_cargo_profile_dir(dir) => build_with_cargo(dir),
+        _ => Err(not_found_message(&looked)),
+    }
+}
+
+/// The error of an executable outside a Cargo target folder whose library
+/// is missing: every path it looked at, and how to fix it.
+fn not_found_message(looked: &[PathBuf]) -> String {
+    let paths: Vec<String> = looked.iter().map(|p| p.display().to_string()).collect();
+    format!(
+        "{LIBRARY_FILE} not found (looked at {}): reinstall with \
+         `bash scripts/install.sh PREFIX`, or pass --library PATH",
+        paths.join(", ")
+    )
 }
 
 /// The Cargo profile of a `target/<profile>` folder.
