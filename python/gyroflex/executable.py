@@ -18,8 +18,7 @@ def candidates():
     if env:
         found.append(("$GYROFLEX_BIN", pathlib.Path(env)))
     on_path = shutil.which("gyroflex")
-    if on_path:
-        found.append(("PATH", pathlib.Path(on_path)))
+    found.append(("PATH", pathlib.Path(on_path) if on_path else None))
     found.append(("sys.prefix/bin", pathlib.Path(sys.prefix) / "bin" / "gyroflex"))
     return found
 
@@ -32,11 +31,11 @@ def find_executable():
     """
     tried = []
     for where, path in candidates():
-        if path.is_file() and os.access(path, os.X_OK):
+        if path is not None and path.is_file() and os.access(path, os.X_OK):
             return path
         if where == "$GYROFLEX_BIN":
             raise GyroflexNotFound(f"$GYROFLEX_BIN={path} is not an executable file")
-        tried.append(f"{where} ({path})")
+        tried.append(f"{where} ({path or 'no gyroflex on it'})")
     raise GyroflexNotFound(
         "no gyroflex executable found; tried "
         + ", ".join(tried)
