@@ -140,12 +140,13 @@ def _controller(slot, plan):
 
 
 def _worker_name():
-    try:
-        from distributed import get_worker
-
-        return str(get_worker().name)
-    except (ImportError, ValueError):
-        return f"serial-{os.getpid()}"
+    distributed = sys.modules.get("distributed")  # a Dask worker has imported it
+    if distributed is not None:
+        try:
+            return str(distributed.get_worker().name)
+        except ValueError:
+            pass
+    return f"serial-{os.getpid()}"
 
 
 def simulate(slot, plan, params):
