@@ -8,7 +8,8 @@ Euclidean norm of its arguments) and `where`. The reduction turns the time
 series into one number: `final`, `max`, `min`, `mean`, `rms`, `maxabs`.
 
 A function metric is `"module:function"`, called as `function(traj, **params)`
-with `traj` a dict of numpy arrays keyed by FMU variable name plus `"time"`.
+with `traj` a dict of numpy arrays keyed by FMU variable name plus `"time"`;
+it returns a number, or a time series that the metric's `reduce` reduces.
 """
 
 import importlib
@@ -96,7 +97,8 @@ class MetricSet:
                     series = np.broadcast_to(self.expressions[m.name](traj), np.shape(traj["time"]))
                     values[m.name] = float(REDUCTIONS[m.reduce](series))
                 else:
-                    values[m.name] = float(import_callable(m.function)(traj, **m.params))
+                    value = import_callable(m.function)(traj, **m.params)
+                    values[m.name] = float(REDUCTIONS[m.reduce](np.asarray(value)) if m.reduce else value)
             except Exception as e:  # noqa: BLE001 - a metric's failure is recorded with the run
                 values[m.name] = float("nan")
                 errors[m.name] = f"{type(e).__name__}: {e}"

@@ -30,6 +30,10 @@
     name = "settling_time"
     function = "steering_law:settling_time"   # traj -> float
     params = { threshold = 0.01 }
+    [[metric]]
+    name = "final_pointing_error"
+    function = "steering_law:pointing_error"  # traj -> array, reduced
+    reduce = "final"
 
     [trajectories]
     variables = ["bus.omega[1]"]
@@ -128,7 +132,7 @@ def _metric(table, k):
     if (expr is None) == (function is None):
         raise SpecError(f"{where}: give exactly one of expr (or output) and function")
     reduce = table.get("reduce")
-    if expr is not None and reduce not in REDUCTIONS:
+    if (expr is not None or reduce is not None) and reduce not in REDUCTIONS:
         raise SpecError(f"{where}.reduce: expected one of {', '.join(REDUCTIONS)}, found {reduce!r}")
     return Metric(name=name, expr=expr, reduce=reduce, function=function, params=dict(table.get("params", {})))
 
