@@ -51,6 +51,10 @@ def make_controller(**params):
 
 def final_rate(traj, axis):
     return float(traj["bus.omega[%d]" % axis][-1])
+
+
+def rate(traj, axis):
+    return traj["bus.omega[%d]" % axis]
 '''
 
 
@@ -114,6 +118,12 @@ def write_spec(folder, fmu, runs=6, stop_time=2.0, extra="", controller=True, ke
         name = "final_wx"
         function = "ctrl_module:final_rate"
         params = {{ axis = 1 }}
+
+        [[metric]]
+        name = "final_wx_reduced"
+        function = "ctrl_module:rate"
+        params = {{ axis = 1 }}
+        reduce = "final"
 
         [trajectories]
         variables = ["bus.omega[1]", "cmg1.gamma"]
@@ -272,6 +282,7 @@ def test_a_serial_campaign_records_parameters_metrics_and_trajectories(serial_re
     assert {f"param.bus.inertia[{k}]" for k in (1, 2, 3)} <= set(d)
     rates = np.array(d["metric.peak_rate"])
     assert np.all(np.isfinite(rates)) and np.ptp(d["metric.final_wx"]) > 0
+    assert d["metric.final_wx_reduced"] == d["metric.final_wx"]  # a series reduced by "final"
     traj = ds.dataset(out / "trajectories", partitioning="hive").to_table().to_pydict()
     assert sorted(set(traj["run_id"])) == [0, 1, 2]  # trajectories.runs = 3
     run1 = np.array(traj["bus.omega[1]"])[np.array(traj["run_id"]) == 1]
@@ -331,4 +342,4 @@ def test_the_report_has_statistics_histograms_and_influences(serial_reference):
     assert "Most influential parameters" in md
     for png in ("hist_peak_rate.png", "hist_final_wx.png"):
         assert (out / "report" / png).read_bytes()[:4] == b"\x89PNG"
-    assert len(list((out / "report").glob("scatter_final_wx_*.png"))) == 2
+    assert len(list((out / "report").glob("scatter_final_wx_param_*.png"))) == 2
