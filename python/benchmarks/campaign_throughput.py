@@ -91,7 +91,7 @@ def in_process(c, runs):
 def on_dask(spec, out, workers):
     from distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         with Client(cluster) as client:
             wall, _ = timed(campaign.run_campaign, spec, out, client, False, None, open(os.devnull, "w"))
     return wall
@@ -112,15 +112,30 @@ def main():
     rows += [("extract + read description + instantiate (once per worker)", f"{setup * 1e3:.1f} ms", "")]
     rows += [("fmi2Reset (per run)", f"{reset * 1e6:.0f} us", "")]
     serial, _ = timed(campaign.run_campaign, spec, tmp / "serial", None, True, None, open(os.devnull, "w"))
-    rows += [(f"serial campaign, {args.runs} runs", f"{serial:.2f} s", f"{args.runs / serial:.2f} runs/s, overhead {1e3 * (serial / args.runs - sim):.1f} ms/run")]
+    rows += [
+        (
+            f"serial campaign, {args.runs} runs",
+            f"{serial:.2f} s",
+            f"{args.runs / serial:.2f} runs/s, overhead {1e3 * (serial / args.runs - sim):.1f} ms/run",
+        )
+    ]
     for n in (1, 2):
         wall = on_dask(spec, tmp / f"dask{n}", n)
-        rows += [(f"Dask LocalCluster, {n} worker(s), {args.runs} runs", f"{wall:.2f} s", f"{args.runs / wall:.2f} runs/s, overhead {1e3 * (wall * n / args.runs - sim):.1f} ms/run")]
+        rows += [
+            (
+                f"Dask LocalCluster, {n} worker(s), {args.runs} runs",
+                f"{wall:.2f} s",
+                f"{args.runs / wall:.2f} runs/s, overhead {1e3 * (wall * n / args.runs - sim):.1f} ms/run",
+            )
+        ]
     width = max(len(r[0]) for r in rows)
     print(f"{'what':<{width}}  {'time':>10}  rate / overhead")
     for what, t, rate in rows:
         print(f"{what:<{width}}  {t:>10}  {rate}")
-    print(f"(cores: {os.cpu_count()}; python {sys.version.split()[0]})")
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    print(
+        f"(cores: {os.cpu_count()}; load average {load}: other processes share the cores; python {sys.version.split()[0]})"
+    )
 
 
 if __name__ == "__main__":

@@ -18,9 +18,7 @@ import numpy as np
 import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 import pytest
-
-from gyroflex import GyroflexNotFound, build_fmu, find_executable
-from gyroflex import campaign
+from gyroflex import GyroflexNotFound, build_fmu, campaign, find_executable
 from gyroflex.campaign.dispersions import rotation
 from gyroflex.campaign.metrics import Expression
 
@@ -30,7 +28,7 @@ os.environ.setdefault("GYROFLEX_BIN", str(ROOT / "target" / "release" / "gyrofle
 # The controller of the tests, in the protocol of the steering law
 # (make_controller(**params) -> object with outputs, inputs, reset(read), step(t, y)):
 # gimbal torques damping the bus rate, scaled by the wheel speed it reads at reset.
-CONTROLLER = '''
+CONTROLLER = """
 class RateDamper:
     outputs = ["bus.omega[1]", "bus.omega[2]"]
     inputs = ["cmg1.u_g_cmd", "cmg2.u_g_cmd", "cmg3.u_g_cmd", "cmg4.u_g_cmd"]
@@ -55,7 +53,7 @@ def final_rate(traj, axis):
 
 def rate(traj, axis):
     return traj["bus.omega[%d]" % axis]
-'''
+"""
 
 
 @pytest.fixture(scope="session")
@@ -207,8 +205,10 @@ def test_dispersed_inertia_stays_physical_and_keeps_its_scale(bus_fmu, tmp_path)
 
 def test_misalignment_turns_both_axes_together_and_keeps_them_orthonormal():
     d = campaign.parse(
-        {"campaign": {"fmu": "x.fmu", "stop_time": 1.0, "step": 0.1, "runs": 1},
-         "dispersion": [{"kind": "misalignment", "devices": ["cmg1"], "sigma_deg": 0.1}]},
+        {
+            "campaign": {"fmu": "x.fmu", "stop_time": 1.0, "step": 0.1, "runs": 1},
+            "dispersion": [{"kind": "misalignment", "devices": ["cmg1"], "sigma_deg": 0.1}],
+        },
         "spec.toml",
     ).dispersions[0]
     g0, s0 = np.array([0.8165408118857462, 0.0, 0.5772877120855479]), np.array([0.0, 1.0, 0.0])
@@ -232,16 +232,20 @@ def test_misalignment_turns_both_axes_together_and_keeps_them_orthonormal():
 
 def test_distributions_have_their_moments():
     d = campaign.parse(
-        {"campaign": {"fmu": "x.fmu", "stop_time": 1.0, "step": 0.1, "runs": 1},
-         "dispersion": [
-             {"parameter": "a", "distribution": "normal", "sigma": 2.0},
-             {"parameter": "b", "distribution": "uniform", "low": 1.0, "high": 3.0},
-             {"parameter": "c", "distribution": "truncated_normal", "relative_sigma": 0.1, "limit": 1.0},
-         ]},
+        {
+            "campaign": {"fmu": "x.fmu", "stop_time": 1.0, "step": 0.1, "runs": 1},
+            "dispersion": [
+                {"parameter": "a", "distribution": "normal", "sigma": 2.0},
+                {"parameter": "b", "distribution": "uniform", "low": 1.0, "high": 3.0},
+                {"parameter": "c", "distribution": "truncated_normal", "relative_sigma": 0.1, "limit": 1.0},
+            ],
+        },
         "spec.toml",
     ).dispersions
     nominal = {"a": 10.0, "b": 0.0, "c": 5.0}
-    v = np.array([[list(x.sample(campaign.rng_for(1, i, k), nominal).values())[0] for k, x in enumerate(d)] for i in range(4000)])
+    v = np.array(
+        [[list(x.sample(campaign.rng_for(1, i, k), nominal).values())[0] for k, x in enumerate(d)] for i in range(4000)]
+    )
     # 4000 draws: the standard error of a mean is sigma/63, of a std ~sigma/89; 4 standard errors
     assert abs(v[:, 0].mean() - 10) < 4 * 2 / 63 and abs(v[:, 0].std() - 2) < 4 * 2 / 89
     assert v[:, 1].min() >= 1 and v[:, 1].max() <= 3 and abs(v[:, 1].mean() - 2) < 4 * 0.58 / 63
@@ -333,7 +337,9 @@ def test_a_folder_of_another_campaign_is_refused(serial_reference, tmp_path):
 
 def test_the_report_has_statistics_histograms_and_influences(serial_reference):
     _, out, table = serial_reference
-    done = subprocess.run([sys.executable, "-m", "gyroflex.campaign.cli", "report", str(out)], capture_output=True, text=True, check=True)
+    done = subprocess.run(
+        [sys.executable, "-m", "gyroflex.campaign.cli", "report", str(out)], capture_output=True, text=True, check=True
+    )
     md = (out / "report.md").read_text()
     assert "report.md" in done.stdout and "12 runs, 12 ok, 0 failed" in md
     mean = np.mean(table.column("metric.final_wx").to_numpy())

@@ -9,18 +9,21 @@ import numpy as np
 import pyarrow.dataset as ds
 import pytest
 from distributed import Client, LocalCluster
-
 from gyroflex import campaign
 from test_campaign import bus_fmu, columns, quiet, serial_reference  # noqa: F401 - fixtures
 
 
 def local_client():
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
     return cluster, Client(cluster)
 
 
 def trajectories(out):
-    t = ds.dataset(out / "trajectories", partitioning="hive").to_table().sort_by([("run_id", "ascending"), ("time", "ascending")])
+    t = (
+        ds.dataset(out / "trajectories", partitioning="hive")
+        .to_table()
+        .sort_by([("run_id", "ascending"), ("time", "ascending")])
+    )
     return t.to_pydict()
 
 
@@ -44,7 +47,7 @@ def test_a_worker_killed_mid_campaign_leaves_every_run_exactly_once(serial_refer
         if killed:
             return
         pids = client.run(os.getpid)  # {worker address: pid}
-        address, pid = sorted(pids.items())[0]
+        _, pid = min(pids.items())
         os.kill(pid, signal.SIGKILL)
         killed.update(pid=pid, done=progress.done)
 

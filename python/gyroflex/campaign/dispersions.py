@@ -179,7 +179,19 @@ class MisalignmentDispersion:
 
 
 def _parameter_dispersion(table, where):
-    allowed = {"kind", "parameter", "distribution", "mean", "sigma", "relative_sigma", "low", "high", "half_width", "relative", "limit"}
+    allowed = {
+        "kind",
+        "parameter",
+        "distribution",
+        "mean",
+        "sigma",
+        "relative_sigma",
+        "low",
+        "high",
+        "half_width",
+        "relative",
+        "limit",
+    }
     extra = sorted(set(table) - allowed)
     if extra:
         raise ValueError(f"{where}: unknown field {extra[0]!r}")
@@ -193,7 +205,11 @@ def _parameter_dispersion(table, where):
     if given not in needs:
         options = " or ".join("+".join(sorted(n)) for n in needs)
         raise ValueError(f"{where}: a {dist} dispersion takes {options}, found {sorted(given)}")
-    settings = {k: table[k] for k in ("mean", "sigma", "relative_sigma", "low", "high", "half_width", "relative", "limit") if k in table}
+    settings = {
+        k: table[k]
+        for k in ("mean", "sigma", "relative_sigma", "low", "high", "half_width", "relative", "limit")
+        if k in table
+    }
     return ParameterDispersion(table["parameter"], dist, settings)
 
 
@@ -209,7 +225,12 @@ def parse_dispersion(table, where):
             extra = sorted(set(table) - {"kind", "body", "relative", "relative_sigma", "rotation_deg"})
             if extra or "body" not in table or ("relative" in table) == ("relative_sigma" in table):
                 raise ValueError(f"{where}: an inertia dispersion takes body, relative or relative_sigma, rotation_deg")
-            return InertiaDispersion(table["body"], float(table.get("relative", 0.0)), float(table.get("relative_sigma", 0.0)), float(table.get("rotation_deg", 0.0)))
+            return InertiaDispersion(
+                table["body"],
+                float(table.get("relative", 0.0)),
+                float(table.get("relative_sigma", 0.0)),
+                float(table.get("rotation_deg", 0.0)),
+            )
         if kind == "misalignment":
             devices = table.get("devices", [table["device"]] if "device" in table else [])
             extra = sorted(set(table) - {"kind", "device", "devices", "sigma_deg"})

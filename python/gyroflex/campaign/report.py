@@ -34,7 +34,16 @@ def statistics(values):
     if v.size == 0:
         return None
     q = np.quantile(v, QUANTILES)
-    return {"n": v.size, "mean": v.mean(), "std": v.std(ddof=1) if v.size > 1 else 0.0, "min": v.min(), "p5": q[0], "p50": q[1], "p95": q[2], "max": v.max()}
+    return {
+        "n": v.size,
+        "mean": v.mean(),
+        "std": v.std(ddof=1) if v.size > 1 else 0.0,
+        "min": v.min(),
+        "p5": q[0],
+        "p50": q[1],
+        "p95": q[2],
+        "max": v.max(),
+    }
 
 
 def influences(columns, metric, params):
@@ -92,21 +101,34 @@ def write_report(out_dir):
     metrics = [k for k in columns if k.startswith("metric.")]
     folder = store.root / "report"
     folder.mkdir(exist_ok=True)
-    lines = [f"# Campaign report: {store.root.name}", "", f"{table.num_rows} runs, {int(ok.sum())} ok, {int((~ok).sum())} failed.", ""]
+    lines = [
+        f"# Campaign report: {store.root.name}",
+        "",
+        f"{table.num_rows} runs, {int(ok.sum())} ok, {int((~ok).sum())} failed.",
+        "",
+    ]
     lines += ["| metric | n | mean | std | min | p5 | median | p95 | max |", "|---|---|---|---|---|---|---|---|---|"]
     for m in metrics:
         s = statistics(columns[m])
         if s is None:
             lines.append(f"| {m[7:]} | 0 | | | | | | | |")
         else:
-            lines.append(f"| {m[7:]} | {s['n']} | " + " | ".join(f"{s[k]:.6g}" for k in ("mean", "std", "min", "p5", "p50", "p95", "max")) + " |")
+            lines.append(
+                f"| {m[7:]} | {s['n']} | "
+                + " | ".join(f"{s[k]:.6g}" for k in ("mean", "std", "min", "p5", "p50", "p95", "max"))
+                + " |"
+            )
     for m in metrics:
         if not np.isfinite(columns[m]).any():
             continue
         ranked = influences(columns, m, params)
         lines += ["", f"## {m[7:]}", ""]
         if ranked:
-            lines.append("Most influential parameters (Spearman rank correlation): " + ", ".join(f"`{p[6:]}` {r:+.2f}" for p, r in ranked[:5]) + ".")
+            lines.append(
+                "Most influential parameters (Spearman rank correlation): "
+                + ", ".join(f"`{p[6:]}` {r:+.2f}" for p, r in ranked[:5])
+                + "."
+            )
             lines.append("")
         for f in _plots(columns, m, ranked, folder, m[7:]):
             lines.append(f"![{f.stem}](report/{f.name})")

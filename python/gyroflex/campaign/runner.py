@@ -34,7 +34,7 @@ def dask_client(scheduler=None, workers=None):
         with Client(scheduler) as client:
             yield client
         return
-    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster:
         with Client(cluster) as client:
             yield client
 
@@ -50,7 +50,11 @@ def run_campaign(spec, out_dir, client=None, serial=False, on_result=None, strea
     store.open(campaign.identity(), campaign.fmu_path, campaign.parameter_names, metric_names)
     done = store.done()
     todo = [i for i in range(spec.runs) if i not in done]
-    print(f"campaign: {len(done & set(range(spec.runs)))} of {spec.runs} runs already in {store.root}, {len(todo)} to run", file=stream, flush=True)
+    print(
+        f"campaign: {len(done & set(range(spec.runs)))} of {spec.runs} runs already in {store.root}, {len(todo)} to run",
+        file=stream,
+        flush=True,
+    )
     progress = Progress(spec.runs, spec.runs - len(todo), stream=stream)
 
     def record(result):

@@ -142,7 +142,7 @@ def _trajectories(table):
     variables = list(table.get("variables", []))
     runs = table.get("runs", "all" if variables else 0)
     if runs != "all" and not (isinstance(runs, int) and runs >= 0):
-        raise SpecError(f"trajectories.runs: expected a count or \"all\", found {runs!r}")
+        raise SpecError(f'trajectories.runs: expected a count or "all", found {runs!r}')
     return variables, runs
 
 
