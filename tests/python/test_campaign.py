@@ -349,3 +349,34 @@ def test_the_report_has_statistics_histograms_and_influences(serial_reference):
     for png in ("hist_peak_rate.png", "hist_final_wx.png"):
         assert (out / "report" / png).read_bytes()[:4] == b"\x89PNG"
     assert len(list((out / "report").glob("scatter_final_wx_param_*.png"))) == 2
+
+
+# -- the shipped campaign ------------------------------------------------------------------
+
+SLEW = ROOT / "campaigns" / "bus_slew_dispersion.toml"
+
+
+def test_the_slew_campaign_spec_is_the_issue_s_dispersions():
+    spec = campaign.load(SLEW)
+    assert spec.runs == 1000 and spec.stop_time == 60.0
+    inertia, misalignment, *wheels = spec.dispersions
+    assert (inertia.body, inertia.relative) == ("bus", 0.05)
+    assert misalignment.devices == ("cmg1", "cmg2", "cmg3", "cmg4") and misalignment.sigma_deg == 0.1
+    assert [(w.parameter, w.distribution, w.settings) for w in wheels] == [
+        (f"cmg{k}.Omega0", "uniform", {"relative": 0.02}) for k in (1, 2, 3, 4)
+    ]
+
+
+def test_two_runs_of_the_slew_campaign_settle(tmp_path):
+    """Needs the co-simulation work (the servo model, the steering law, the
+    device geometry parameters); until it is merged there is nothing to run."""
+    needed = [ROOT / "models" / "bus_4vscmg_servo.toml", ROOT / "examples" / "python" / "steering_law.py"]
+    if not all(p.is_file() for p in needed):
+        pytest.skip("models/bus_4vscmg_servo.toml and examples/python/steering_law.py are not in this tree yet")
+    spec = campaign.load(SLEW, runs=2)
+    d = campaign.run_campaign(spec, tmp_path / "out", serial=True, stream=quiet()).to_pydict()
+    assert set(d["status"]) == {"ok"}, d["error"]
+    # the 1000-run campaign's range (docs/campaigns.md): 38.3-39.4 s, 29-31.5 mrad/s; 2 s and 10 % margins
+    assert all(36 < t < 42 for t in d["metric.settling_time"]), d["metric.settling_time"]
+    assert all(0.027 < r < 0.034 for r in d["metric.peak_gimbal_rate"]), d["metric.peak_gimbal_rate"]
+    assert all(e < 1e-3 for e in d["metric.final_pointing_error"])
