@@ -380,3 +380,17 @@ def test_two_runs_of_the_slew_campaign_settle(tmp_path):
     assert all(36 < t < 42 for t in d["metric.settling_time"]), d["metric.settling_time"]
     assert all(0.027 < r < 0.034 for r in d["metric.peak_gimbal_rate"]), d["metric.peak_gimbal_rate"]
     assert all(e < 1e-3 for e in d["metric.final_pointing_error"])
+
+
+def test_progress_reports_runs_done_failures_and_eta(bus_fmu, tmp_path):
+    import io
+
+    extra = '\n[[dispersion]]\nparameter = "bus.mass"\ndistribution = "uniform"\nlow = -300.0\nhigh = 700.0\n'
+    spec = campaign.load(write_spec(tmp_path, bus_fmu, runs=10, stop_time=0.5, extra=extra))
+    stream = io.StringIO()
+    d = campaign.run_campaign(spec, tmp_path / "out", serial=True, stream=stream).to_pydict()
+    failed = sum(s == "failed" for s in d["status"])
+    lines = stream.getvalue().splitlines()
+    assert lines[0] == f"campaign: 0 of 10 runs already in {tmp_path / 'out'}, 10 to run"
+    assert lines[-1].startswith(f"campaign: 10/10 runs, {failed} failed, ") and lines[-1].endswith("ETA 0 s")
+    assert " runs/s, ETA " in lines[1]
