@@ -43,6 +43,8 @@ enum Command {
         /// errors still appear).
         #[arg(short, long)]
         quiet: bool,
+        #[command(flatten)]
+        solver: simulate::SolverFlags,
     },
     /// Package a model as an FMI 2.0 co-simulation FMU (built-in example
     /// without MODEL).
@@ -150,8 +152,10 @@ fn run(cli: Cli) -> Result<(), String> {
             input,
             output,
             quiet,
+            solver,
         } => {
-            let m = load_runnable_model(model.as_deref())?;
+            let mut m = load_runnable_model(model.as_deref())?;
+            solver.apply(&mut m)?;
             let inputs = match input {
                 Some(p) => Some(gyroflex::csv::read_inputs(&p)?),
                 None => None,

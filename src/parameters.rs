@@ -130,6 +130,11 @@ pub const METHOD_TYPE: Enumeration = Enumeration {
             1,
             "Adaptive Dormand-Prince 5(4) (tolerances solver.rtol and solver.atol)",
         ),
+        (
+            "dop853",
+            2,
+            "Adaptive Dormand-Prince 8(5,3) (tolerances solver.rtol and solver.atol)",
+        ),
     ],
 };
 
@@ -172,7 +177,7 @@ impl Enumeration {
             .map(|&(w, ..)| w)
     }
 
-    /// The items for a message: `0 (rk4) or 1 (dopri5)`.
+    /// The items for a message: `0 (rk4), 1 (dopri5) or 2 (dop853)`.
     pub fn expected(&self) -> String {
         let words: Vec<String> = self
             .items
@@ -1155,7 +1160,7 @@ mod tests {
     }
 
     #[test]
-    fn method_parameter_maps_its_two_items_and_refuses_others() {
+    fn method_parameter_maps_its_three_items_and_refuses_others() {
         let model = crate::examples::builtin().unwrap();
         let mut spec = model.spec.clone();
         let key = ParamKey::SolverMethod;
@@ -1166,10 +1171,10 @@ mod tests {
             assert_eq!(key.get(&spec), f64::from(*value));
             assert_eq!(Model::from_spec(&spec).unwrap().solver.method.name(), *word);
         }
-        for bad in [-1.0, 0.5, 2.0, f64::NAN, f64::INFINITY] {
+        for bad in [-1.0, 0.5, 3.0, f64::NAN, f64::INFINITY] {
             let e = key.check_value(bad).unwrap_err();
             assert!(
-                e.starts_with("solver.method: expected 0 (rk4) or 1 (dopri5), found"),
+                e.starts_with("solver.method: expected 0 (rk4), 1 (dopri5) or 2 (dop853), found"),
                 "{e}"
             );
         }

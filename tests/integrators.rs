@@ -73,19 +73,24 @@ fn integration_stops_exactly_at_requested_times() {
     }
 }
 
-/// Hinge quaternions are renormalised after each step: their norm is 1 to
-/// round-off, and the drift before renormalisation is reported and small.
+/// Hinge quaternions are renormalised after a step whose norm drift
+/// exceeds `QUAT_RENORM_BOUND` (docs/solvers.md §4): their norm is 1 to
+/// within the bound (plus the round-off of computing it), and the drift
+/// before renormalisation is reported and small.
 #[test]
 fn quaternions_stay_normalised_and_drift_is_reported() {
+    use gyroflex::simulation::QUAT_RENORM_BOUND;
     let mut sim = Simulation::new(build(&with_rk4(spec_named("tree8_all_hinges"), 0.005)));
     sim.advance_to(5.0).unwrap();
     for b in &sim.model.bodies {
         if let Some(o) = b.joint.quat_offset() {
             let q = &sim.state().x[b.q_offset + o..b.q_offset + o + 4];
             let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-            assert!((n - 1.0).abs() < 4.0 * f64::EPSILON);
+            assert!((n - 1.0).abs() <= QUAT_RENORM_BOUND + 4.0 * f64::EPSILON);
         }
     }
+    // The steps of 5 ms drift by more than the bound: renormalisation ran.
+    assert!(sim.quat_norm_drift() > QUAT_RENORM_BOUND);
     assert!(
         sim.quat_norm_drift() > 0.0 && sim.quat_norm_drift() < 1e-8,
         "{}",

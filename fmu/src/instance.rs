@@ -490,7 +490,7 @@ impl Instance {
             }
         }
         if let Some(tol) = tolerance {
-            if self.spec.solver.method == Method::Dopri5 {
+            if self.spec.solver.method.is_adaptive() {
                 self.spec.solver.rtol = tol;
                 self.params_dirty = true;
             } else {
@@ -810,7 +810,7 @@ impl Instance {
         let sol = &self.sim.model.solver;
         let (step, what) = match sol.method {
             Method::Rk4 => (sol.step, "solver.step"),
-            Method::Dopri5 => (sol.max_step, "solver.max_step"),
+            Method::Dopri5 | Method::Dop853 => (sol.max_step, "solver.max_step"),
         };
         let n = h / step;
         if n.is_nan() || n > MAX_STEPS_PER_DO_STEP {

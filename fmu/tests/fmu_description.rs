@@ -331,7 +331,7 @@ fn model_description_is_complete_and_legal_for_every_model() {
         let words = |ty: &str| -> Vec<String> {
             d.enumerations[ty].iter().map(|(n, _)| n.clone()).collect()
         };
-        assert_eq!(words("SolverMethod"), ["rk4", "dopri5"]);
+        assert_eq!(words("SolverMethod"), ["rk4", "dopri5", "dop853"]);
         assert_eq!(words("SolverFormulation"), ["global", "recursive", "auto"]);
         // Some nominal values exist (so the positivity check above bites).
         assert!(d.vars.iter().any(|v| v.ty_attrs.contains_key("nominal")));

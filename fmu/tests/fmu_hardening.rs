@@ -540,11 +540,11 @@ fn enumerations_are_integers_and_select_the_method() {
     assert_eq!(inst.set(&[formulation], &[1.0]), fmi2Error);
     assert!(inst.env.messages().contains("set it with fmi2SetInteger"));
     reset();
-    for bad in [-1, 2, i32::MAX] {
+    for bad in [-1, 3, i32::MAX] {
         assert_eq!(set_int(&inst, method, bad), fmi2Error);
         let m = inst.env.messages();
         assert!(
-            m.contains("solver.method: expected 0 (rk4) or 1 (dopri5)"),
+            m.contains("solver.method: expected 0 (rk4), 1 (dopri5) or 2 (dop853)"),
             "{m}"
         );
         reset();

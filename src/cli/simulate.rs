@@ -24,6 +24,8 @@ pub use super::progress::{Progress, RunSummary};
 /// its progress after every row written.
 pub struct Observer<'a> {
     pub warn: &'a mut dyn FnMut(String),
+    /// Notes that are not warnings (a shortened RK4 step).
+    pub note: &'a mut dyn FnMut(String),
     pub progress: &'a mut dyn FnMut(&Progress),
 }
 
@@ -32,6 +34,7 @@ impl Observer<'_> {
     pub fn silent<R>(f: impl FnOnce(&mut Observer) -> R) -> R {
         f(&mut Observer {
             warn: &mut |_| {},
+            note: &mut |_| {},
             progress: &mut |_| {},
         })
     }
@@ -132,10 +135,131 @@ fn explained(sim: &Simulation, e: &SimError) -> String {
     }
 }
 
+/// The solver flags of `gyroflex simulate` (docs/solvers.md §1), each
+/// overriding the model file's `[solver]` field of the same name.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct SolverFlags {
+    /// Integration method: rk4, dopri5 or dop853 (default: the model's
+    /// solver.method).
+    #[arg(long, value_parser = parse_method)]
+    pub method: Option<Method>,
+    /// RK4: the fixed step; DOPRI5, DOP853: the first trial step [s].
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Relative tolerance of DOPRI5 and DOP853.
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance of DOPRI5 and DOP853.
+    #[arg(long)]
+    pub atol: Option<f64>,
+}
+
+/// A method's word (`rk4`, `dopri5`, `dop853`).
+fn parse_method(word: &str) -> Result<Method, String> {
+    Method::ALL
+        .iter()
+        .copied()
+        .find(|m| m.name() == word)
+        .ok_or_else(|| {
+            let words: Vec<&str> = Method::ALL.iter().map(|m| m.name()).collect();
+            format!("expected one of {}, found {word:?}", words.join(", "))
+        })
+}
+
+impl SolverFlags {
+    /// Overrides the model's solver settings with the flags given, each
+    /// checked as the model file's field is (finite and > 0).
+    pub fn apply(&self, model: &mut Model) -> Result<(), String> {
+        let sol = &mut model.solver;
+        if let Some(m) = self.method {
+            sol.method = m;
+        }
+        for (flag, value, field) in [
+            ("--step", self.step, &mut sol.step),
+            ("--rtol", self.rtol, &mut sol.rtol),
+            ("--atol", self.atol, &mut sol.atol),
+        ] {
+            if let Some(v) = value {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(format!("{flag}: expected a finite value > 0, found {v}"));
+                }
+                *field = v;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The CSV rows being written, with the drift monitor's warnings.
+struct RowWriter<'a, 'o> {
+    outputs: Vec<Var>,
+    vals: Vec<f64>,
+    line: String,
+    written: u64,
+    t0: f64,
+    t_end: f64,
+    out: &'a mut dyn Write,
+    obs: &'a mut Observer<'o>,
+}
+
+fn io_error(e: std::io::Error) -> String {
+    format!("cannot write the output: {e}")
+}
+
+impl RowWriter<'_, '_> {
+    /// The header line.
+    fn header(&mut self, table: &VariableTable) -> Result<(), String> {
+        self.line = String::from("time");
+        for (_, v) in table.outputs() {
+            self.line.push(',');
+            self.line.push_str(&v.name);
+        }
+        self.line.push('\n');
+        self.out.write_all(self.line.as_bytes()).map_err(io_error)
+    }
+
+    /// Checks the drift monitor at the simulation's current state and
+    /// writes its row.
+    fn row(&mut self, sim: &mut Simulation) -> Result<(), SimError> {
+        for d in sim.check_drift()?.into_iter().flatten() {
+            (self.obs.warn)(format!(
+                "at t = {}: {} = {:.2e} exceeds {DRIFT_WARNING:e}: the integration is inaccurate; {}",
+                sim.state().t,
+                d.what.name(),
+                d.value,
+                likely_cause(&sim.model, sim.state())
+            ));
+        }
+        let o = sim.evaluate()?;
+        self.vals[0] = o.state().t;
+        for (k, &var) in self.outputs.iter().enumerate() {
+            self.vals[k + 1] = o.read(var);
+        }
+        self.line.clear();
+        write_row(&mut self.line, &self.vals);
+        self.written += 1;
+        (self.obs.progress)(&Progress {
+            t: self.vals[0],
+            t_start: self.t0,
+            t_end: self.t_end,
+            rows: self.written,
+        });
+        Ok(())
+    }
+
+    /// Writes the row [`RowWriter::row`] made.
+    fn flush_row(&mut self) -> Result<(), String> {
+        self.out.write_all(self.line.as_bytes()).map_err(io_error)
+    }
+}
+
 /// Runs a simulation, writing the CSV to `out` row by row; `obs.warn`
-/// receives the drift monitor's warnings, `obs.progress` is called after
-/// every row. On failure the rows written stay, a last line
-/// `# incomplete: …` says why, and the error is returned.
+/// receives the drift monitor's warnings, `obs.note` the note of a
+/// shortened RK4 step, `obs.progress` is called after every row. The integrator takes
+/// its own steps; a row between two steps comes from the dense output
+/// (docs/solvers.md §2), the inputs being held over a step, and a step
+/// never crosses the time of an input row. On failure the rows written
+/// stay, a last line `# incomplete: …` says why, and the error is returned.
 pub fn run_to(
     model: Model,
     opts: &RunOptions,
@@ -149,95 +273,123 @@ pub fn run_to(
         None => Vec::new(),
     };
     let outputs: Vec<_> = table.outputs().map(|(_, v)| v.var).collect();
-    let io = |e: std::io::Error| format!("cannot write the output: {e}");
-    let mut line = String::from("time");
-    for (_, v) in table.outputs() {
-        line.push(',');
-        line.push_str(&v.name);
-    }
-    line.push('\n');
-    out.write_all(line.as_bytes()).map_err(io)?;
+    let mut w = RowWriter {
+        vals: vec![0.0; outputs.len() + 1],
+        outputs,
+        line: String::new(),
+        written: 0,
+        t0,
+        t_end,
+        out,
+        obs,
+    };
+    w.header(&table)?;
     let mut sim = Simulation::try_new(model)?;
     let rows: &[(f64, Vec<f64>)] = opts.inputs.as_ref().map_or(&[], |i| &i.rows);
-    let mut next_row = 0;
-    let mut vals = vec![0.0; outputs.len() + 1];
-    let mut written = 0u64;
-    for t_out in OutputTimes::new(t0, t_end, dt) {
-        let step = advance_with_inputs(&mut sim, &cols, rows, &mut next_row, t_out)
-            .and_then(|()| {
-                for d in sim.check_drift()?.into_iter().flatten() {
-                    (obs.warn)(format!(
-                        "at t = {}: {} = {:.2e} exceeds {DRIFT_WARNING:e}: the integration is inaccurate; {}",
-                        sim.state().t,
-                        d.what.name(),
-                        d.value,
-                        likely_cause(&sim.model, sim.state())
-                    ));
-                }
-                Ok(())
-            });
-        if let Err(e) = step {
-            let msg = explained(&sim, &e);
-            let _ = writeln!(out, "# incomplete: {msg}");
-            let _ = out.flush();
-            return Err(msg);
-        }
-        let o = sim.evaluate().map_err(|e| e.to_string())?;
-        vals[0] = o.state().t;
-        for (k, &var) in outputs.iter().enumerate() {
-            vals[k + 1] = o.read(var);
-        }
-        line.clear();
-        write_row(&mut line, &vals);
-        out.write_all(line.as_bytes()).map_err(io)?;
-        written += 1;
-        (obs.progress)(&Progress {
-            t: vals[0],
-            t_start: t0,
-            t_end,
-            rows: written,
-        });
+    let mut feed = InputFeed {
+        cols: &cols,
+        rows,
+        next: 0,
+    };
+    let times = OutputTimes::new(t0, t_end, dt);
+    if let Err(e) = write_all_rows(&mut sim, &mut feed, times, dt, &mut w) {
+        let msg = match e {
+            RunError::Sim(e) => explained(&sim, &e),
+            RunError::Io(m) => return Err(m),
+        };
+        let _ = writeln!(w.out, "# incomplete: {msg}");
+        let _ = w.out.flush();
+        return Err(msg);
     }
-    out.flush().map_err(io)?;
+    if let Some((t, h)) = sim.rk4_shortened() {
+        (w.obs.note)(format!(
+            "the RK4 step was shortened to {h:e} s at t = {t} to end on an input row or the end time (solver.step = {} s)",
+            sim.model.solver.step
+        ));
+    }
+    w.out.flush().map_err(io_error)?;
     Ok(RunSummary {
-        rows: written,
+        rows: w.written,
         t_start: t0,
         t_end,
         drift: sim.largest_drift(),
     })
 }
 
-/// Advances to `t_out` through the input rows due before it (each row's
-/// values take effect at its time).
-fn advance_with_inputs(
-    sim: &mut Simulation,
-    cols: &[Var],
-    rows: &[(f64, Vec<f64>)],
-    next_row: &mut usize,
-    t_out: f64,
-) -> Result<(), SimError> {
-    let apply_due = |sim: &mut Simulation, next_row: &mut usize| {
-        let t = sim.state().t;
-        while *next_row < rows.len() && rows[*next_row].0 <= t + 1e-12 * t.abs().max(1.0) {
-            for (c, &var) in cols.iter().enumerate() {
-                sim.set_input(var, rows[*next_row].1[c]);
-            }
-            *next_row += 1;
-        }
-    };
-    loop {
-        apply_due(sim, next_row);
-        let t_next = match rows.get(*next_row) {
-            Some((tr, _)) if *tr < t_out => *tr,
-            _ => t_out,
-        };
-        sim.advance_to(t_next)?;
-        if t_next >= t_out {
-            break;
-        }
+/// Why writing the rows stopped.
+enum RunError {
+    Sim(SimError),
+    Io(String),
+}
+
+impl From<SimError> for RunError {
+    fn from(e: SimError) -> Self {
+        RunError::Sim(e)
     }
-    apply_due(sim, next_row);
-    sim.inputs_changed()
+}
+
+/// The input rows and the next one due.
+struct InputFeed<'a> {
+    cols: &'a [Var],
+    rows: &'a [(f64, Vec<f64>)],
+    next: usize,
+}
+
+impl InputFeed<'_> {
+    /// Applies the rows due at the simulation's time (each row's values
+    /// take effect at its time) and their impulses.
+    fn apply_due(&mut self, sim: &mut Simulation) -> Result<(), SimError> {
+        let t = sim.state().t;
+        while self.next < self.rows.len() && self.rows[self.next].0 <= t + 1e-12 * t.abs().max(1.0)
+        {
+            for (c, &var) in self.cols.iter().enumerate() {
+                sim.set_input(var, self.rows[self.next].1[c]);
+            }
+            self.next += 1;
+        }
+        sim.inputs_changed()
+    }
+
+    /// The time of the next row, if any.
+    fn next_time(&self) -> Option<f64> {
+        self.rows.get(self.next).map(|r| r.0)
+    }
+}
+
+/// Steps the simulation through the output times: each step ends at the
+/// latest on the next input row or the end; the rows inside a step come
+/// from its dense output, a row at the step's end from the state.
+fn write_all_rows(
+    sim: &mut Simulation,
+    feed: &mut InputFeed,
+    times: OutputTimes,
+    dt: f64,
+    w: &mut RowWriter,
+) -> Result<(), RunError> {
+    let t_end = times.t_end;
+    let near = 1e-9 * dt;
+    let mut times = times.peekable();
+    feed.apply_due(sim)?;
+    while let Some(&t_out) = times.peek() {
+        if t_out <= sim.state().t + near {
+            w.row(sim)?;
+            w.flush_row().map_err(RunError::Io)?;
+            times.next();
+            continue;
+        }
+        let t_stop = feed.next_time().filter(|&tr| tr < t_end).unwrap_or(t_end);
+        let t_new = sim.step_toward(t_stop)?;
+        while let Some(&t_out) = times.peek() {
+            if t_out >= t_new - near {
+                break;
+            }
+            sim.at_dense_time(t_out, |s| w.row(s))??;
+            w.flush_row().map_err(RunError::Io)?;
+            times.next();
+        }
+        feed.apply_due(sim)?;
+    }
+    Ok(())
 }
 
 /// `gyroflex simulate` as the command line runs it: the CSV to `output`
@@ -260,9 +412,14 @@ pub fn command(
         line.borrow_mut().clear();
         eprintln!("warning: {file}: {w}");
     };
+    let mut note = |w: String| {
+        line.borrow_mut().clear();
+        eprintln!("note: {file}: {w}");
+    };
     let mut progress = |p: &Progress| line.borrow_mut().update(p);
     let mut obs = Observer {
         warn: &mut warn,
+        note: &mut note,
         progress: &mut progress,
     };
     let (done, dest) = match output {

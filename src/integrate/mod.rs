@@ -1,8 +1,15 @@
-//! Time integrators on preallocated buffers: fixed-step RK4 and adaptive
-//! Dormand–Prince 5(4) (docs/derivation.md §9).
+//! Time integrators on preallocated buffers (docs/solvers.md): fixed-step
+//! RK4 and the adaptive Dormand–Prince pairs 5(4) and 8(5,3), each with a
+//! dense output, a compensated state update and an error norm weighted per
+//! state group.
 
+pub mod adaptive;
+pub mod compensated;
+pub mod dop853;
 pub mod dopri5;
 pub mod rk4;
+pub mod tableau;
+pub mod weights;
 
 /// What an integrator needs from the system it integrates.
 pub trait OdeSystem {
@@ -30,6 +37,11 @@ pub enum StepError<E> {
     StepTooSmall { t: f64, h: f64 },
     /// The call would take more than [`MAX_STEPS_PER_CALL`] steps.
     TooManySteps { t: f64, steps: f64 },
+}
+
+/// Tags a derivative failure with the start of its step.
+pub(crate) fn at<E>(t: f64) -> impl FnOnce(E) -> StepError<E> {
+    move |error| StepError::Dynamics { t, error }
 }
 
 #[cfg(test)]

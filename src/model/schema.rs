@@ -102,6 +102,16 @@ file_words! {
         Rk4 = "rk4",
         /// Adaptive Dormand–Prince 5(4).
         Dopri5 = "dopri5",
+        /// Adaptive Dormand–Prince 8(5,3).
+        Dop853 = "dop853",
+    }
+}
+
+impl Method {
+    /// Whether the step adapts to `rtol`/`atol` (DOPRI5, DOP853) rather
+    /// than being fixed (RK4).
+    pub fn is_adaptive(self) -> bool {
+        self != Method::Rk4
     }
 }
 
@@ -126,19 +136,19 @@ file_words! {
 pub struct SolverSpec {
     #[serde(default = "default_method")]
     pub method: Method,
-    /// RK4: the fixed step [s]. DOPRI5: the first trial step [s].
+    /// RK4: the fixed step [s]. DOPRI5, DOP853: the first trial step [s].
     #[serde(default = "default_step")]
     pub step: f64,
-    /// DOPRI5 relative tolerance.
+    /// DOPRI5/DOP853 relative tolerance.
     #[serde(default = "default_rtol")]
     pub rtol: f64,
-    /// DOPRI5 absolute tolerance.
+    /// DOPRI5/DOP853 absolute tolerance.
     #[serde(default = "default_atol")]
     pub atol: f64,
-    /// DOPRI5 largest internal step [s].
+    /// DOPRI5/DOP853 largest internal step [s].
     #[serde(default = "default_max_step")]
     pub max_step: f64,
-    /// DOPRI5: smallest step before the integrator gives up [s].
+    /// DOPRI5/DOP853: smallest step before the integrator gives up [s].
     #[serde(default = "default_min_step")]
     pub min_step: f64,
     /// Formulation of the dynamics the integrator uses.

@@ -66,7 +66,7 @@ mod tests {
 
     #[test]
     fn file_enums_print_their_serde_words() {
-        round_trip(Method::ALL, 2);
+        round_trip(Method::ALL, 3);
         round_trip(Formulation::ALL, 3);
         round_trip(JointKind::ALL, 8);
         round_trip(DeviceKind::ALL, 4);

@@ -5,7 +5,6 @@
 //! reference + 1.
 
 use crate::fmi_meta::{guid_of_json, LOG_CATEGORIES};
-use crate::model::schema::Method;
 use crate::model::{Model, ModelFile};
 use crate::parameters::{
     FmuCausality, FmuKind, FmuTable, FmuVariable, ENUMERATIONS, NO_TORQUE_LIMIT,
@@ -305,7 +304,7 @@ fn write_description(w: &mut W, model: &Model, table: &FmuTable) -> XResult {
                 .create_element("DefaultExperiment")
                 .with_attribute(("startTime", xml_double(spec.simulation.t_start).as_str()))
                 .with_attribute(("stopTime", xml_double(spec.simulation.t_end).as_str()));
-            if spec.solver.method == Method::Dopri5 {
+            if spec.solver.method.is_adaptive() {
                 de = de.with_attribute(("tolerance", rtol.as_str()));
             }
             de.with_attribute(("stepSize", xml_double(spec.simulation.dt_out).as_str()))

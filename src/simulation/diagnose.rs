@@ -54,7 +54,7 @@ pub fn likely_cause(model: &Model, state: &State) -> String {
                 )
             }
         }
-        Method::Dopri5 => format!(
+        Method::Dopri5 | Method::Dop853 => format!(
             "the fastest mode at the last good time has |λ| = {rate:.3e} 1/s: a stiff model needs steps near {:.2e} s; check solver.min_step, solver.rtol and the parameters",
             1.0 / rate
         ),

@@ -7,9 +7,11 @@
 //! at the current state if anything changed since the last evaluation, and
 //! borrows the simulation so that nothing can change while it is read.
 
+mod dense;
 mod diagnose;
 mod drift;
 mod engine;
+mod error_groups;
 mod outputs;
 mod snapshot;
 
@@ -21,7 +23,9 @@ pub use engine::{
 pub use outputs::Outputs;
 pub use snapshot::Snapshot;
 
-use crate::integrate::dopri5::{Dopri5, Tolerances};
+use crate::integrate::adaptive::Tolerances;
+use crate::integrate::dop853::Dop853;
+use crate::integrate::dopri5::Dopri5;
 use crate::integrate::rk4::Rk4;
 use crate::integrate::{OdeSystem, StepError};
 use crate::math::rotation::quat_normalize;
@@ -101,6 +105,17 @@ impl SimError {
 
 impl std::error::Error for SimError {}
 
+impl SimError {
+    /// The simulation's error for an integrator's.
+    fn from_step(e: StepError<DynamicsError>) -> SimError {
+        match e {
+            StepError::Dynamics { t, error } => SimError::Dynamics { t, error },
+            StepError::StepTooSmall { t, h } => SimError::ToleranceNotMet { t, h },
+            StepError::TooManySteps { t, steps } => SimError::TooManySteps { t, steps },
+        }
+    }
+}
+
 /// The system the integrators see: dynamics plus quaternion projection.
 struct Dynamics<'a> {
     model: &'a Model,
@@ -115,38 +130,114 @@ impl OdeSystem for Dynamics<'_> {
     fn derivative(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), DynamicsError> {
         derivative(self.engine, self.model, self.inputs, x, dx)
     }
+    /// Renormalises a hinge quaternion only when its norm has drifted by
+    /// more than [`QUAT_RENORM_BOUND`] (docs/solvers.md §4), so that the
+    /// round-off of the division does not add up step after step; records
+    /// the largest norm error.
     fn project(&mut self, x: &mut [f64]) -> bool {
-        // Renormalise each hinge quaternion; record the largest norm error.
+        let mut changed = false;
         for &o in self.quat_offsets {
-            let n = quat_normalize(&mut x[o..o + 4]);
-            let d = (n - 1.0).abs();
+            let q = &x[o..o + 4];
+            let d = ((q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt() - 1.0).abs();
             if d > *self.norm_drift {
                 *self.norm_drift = d;
             }
+            if d > QUAT_RENORM_BOUND {
+                quat_normalize(&mut x[o..o + 4]);
+                changed = true;
+            }
         }
-        !self.quat_offsets.is_empty()
+        changed
     }
 }
+
+/// The norm drift `| |q| − 1 |` beyond which a hinge quaternion is
+/// renormalised after a step (docs/solvers.md §4): three orders below the
+/// attitude accuracy the solvers are tuned for (1e-9 rad), so the
+/// un-normalised quaternion's direction cosines are orthogonal to 2e-12,
+/// and far above the round-off of one step, so that renormalisation (whose
+/// division rounds every component) is rare.
+pub const QUAT_RENORM_BOUND: f64 = 1e-12;
 
 #[derive(Debug, Clone)]
 enum Integrator {
     Rk4(Rk4),
     Dopri5(Dopri5),
+    Dop853(Dop853),
 }
 
 impl Integrator {
     fn new(model: &Model, n: usize) -> Integrator {
+        let weights = error_groups::weights(model);
+        let h0 = model.solver.step;
         match model.solver.method {
             Method::Rk4 => Integrator::Rk4(Rk4::new(n)),
-            Method::Dopri5 => Integrator::Dopri5(Dopri5::new(n, model.solver.step)),
+            Method::Dopri5 => {
+                let mut d = Dopri5::new(n, h0);
+                d.set_weights(weights);
+                Integrator::Dopri5(d)
+            }
+            Method::Dop853 => {
+                let mut d = Dop853::new(n, h0);
+                d.set_weights(weights);
+                Integrator::Dop853(d)
+            }
         }
     }
 
-    /// Drops DOPRI5's stored derivative (the inputs or the state changed).
+    /// Drops the stored derivative and the carried round-off (the inputs
+    /// or the state changed).
     fn invalidate(&mut self) {
-        if let Integrator::Dopri5(d) = self {
-            d.invalidate();
+        match self {
+            Integrator::Rk4(r) => r.invalidate(),
+            Integrator::Dopri5(d) => d.invalidate(),
+            Integrator::Dop853(d) => d.invalidate(),
         }
+    }
+
+    /// Drops the carried round-off of the compensated update.
+    fn reset_carry(&mut self) {
+        match self {
+            Integrator::Rk4(r) => r.reset_carry(),
+            Integrator::Dopri5(d) => d.reset_carry(),
+            Integrator::Dop853(d) => d.reset_carry(),
+        }
+    }
+
+    /// The adaptive integrator's next trial step (0 for RK4).
+    fn step_size(&self) -> f64 {
+        match self {
+            Integrator::Rk4(_) => 0.0,
+            Integrator::Dopri5(d) => d.h,
+            Integrator::Dop853(d) => d.h,
+        }
+    }
+
+    fn set_step_size(&mut self, h: f64) {
+        match self {
+            Integrator::Rk4(_) => {}
+            Integrator::Dopri5(d) => d.h = h,
+            Integrator::Dop853(d) => d.h = h,
+        }
+    }
+
+    /// Evaluations of the derivative since the integrator was made.
+    fn evaluations(&self) -> u64 {
+        match self {
+            Integrator::Rk4(r) => r.evaluations,
+            Integrator::Dopri5(d) => d.evaluations,
+            Integrator::Dop853(d) => d.evaluations,
+        }
+    }
+}
+
+/// The tolerances of an adaptive solver.
+fn tolerances(sol: &crate::model::schema::SolverSpec) -> Tolerances {
+    Tolerances {
+        rtol: sol.rtol,
+        atol: sol.atol,
+        h_max: sol.max_step,
+        h_min: sol.min_step,
     }
 }
 
@@ -173,6 +264,11 @@ pub struct Simulation {
     /// Jumps of the prescribed gimbal rates (scratch of `inputs_changed`).
     gimbal_jump: Vec<f64>,
     drift: DriftMonitor,
+    /// The state after the last step while [`Simulation::at_dense_time`]
+    /// shows an interpolated one.
+    held: Vec<f64>,
+    /// The dense output of the last step is prepared.
+    dense_ready: bool,
 }
 
 fn zero_quantities() -> SystemQuantities {
@@ -226,6 +322,8 @@ impl Simulation {
             quat_offsets,
             quat_norm_drift: 0.0,
             rollback: vec![0.0; n],
+            held: vec![0.0; n],
+            dense_ready: false,
             inputs_pending: false,
             evaluated: false,
             quantities: zero_quantities(),
@@ -305,10 +403,7 @@ impl Simulation {
             inputs: self.inputs.clone(),
             inputs_pending: self.inputs_pending,
             quat_norm_drift: self.quat_norm_drift,
-            step_size: match &self.integrator {
-                Integrator::Rk4(_) => 0.0,
-                Integrator::Dopri5(d) => d.h,
-            },
+            step_size: self.integrator.step_size(),
         }
     }
 
@@ -322,9 +417,7 @@ impl Simulation {
         self.quat_norm_drift = s.quat_norm_drift;
         self.evaluated = false;
         self.drift.restart();
-        if let Integrator::Dopri5(d) = &mut self.integrator {
-            d.h = s.step_size;
-        }
+        self.integrator.set_step_size(s.step_size);
         self.integrator.invalidate();
     }
 
@@ -405,17 +498,15 @@ impl Simulation {
             norm_drift: &mut self.quat_norm_drift,
         };
         let sol = &self.model.solver;
+        let tol = tolerances(sol);
+        let x = &mut self.state.x;
+        // Each call starts without carried round-off, so that restoring a
+        // snapshot reproduces the following steps bit for bit.
+        self.integrator.reset_carry();
         let result = match &mut self.integrator {
-            Integrator::Rk4(r) => r.integrate(&mut sys, t0, t_end, &mut self.state.x, sol.step),
-            Integrator::Dopri5(d) => {
-                let tol = Tolerances {
-                    rtol: sol.rtol,
-                    atol: sol.atol,
-                    h_max: sol.max_step,
-                    h_min: sol.min_step,
-                };
-                d.integrate(&mut sys, &tol, t0, t_end, &mut self.state.x)
-            }
+            Integrator::Rk4(r) => r.integrate(&mut sys, t0, t_end, x, sol.step),
+            Integrator::Dopri5(d) => d.integrate(&mut sys, &tol, t0, t_end, x),
+            Integrator::Dop853(d) => d.integrate(&mut sys, &tol, t0, t_end, x),
         };
         // A state that became non-finite in the last step fails here.
         let result = result.and_then(|()| match self.state.x.iter().all(|v| v.is_finite()) {
@@ -434,11 +525,7 @@ impl Simulation {
                 // Back to the last successful time, `t0`.
                 self.state.x.copy_from_slice(&self.rollback);
                 self.integrator.invalidate();
-                Err(match e {
-                    StepError::Dynamics { t, error } => SimError::Dynamics { t, error },
-                    StepError::StepTooSmall { t, h } => SimError::ToleranceNotMet { t, h },
-                    StepError::TooManySteps { t, steps } => SimError::TooManySteps { t, steps },
-                })
+                Err(SimError::from_step(e))
             }
         }
     }

@@ -1,0 +1,99 @@
+//! The error norm of the adaptive pairs, weighted per state group
+//! (docs/solvers.md §3, eq. (S4)–(S5)).
+//!
+//! Component `i` of a step's error estimate `e_i` is measured against
+//! `sc_i = atol + rtol · max(|y_i|, |y_new,i|, r_g)`, where `r_g` is the
+//! reference magnitude of the component's group: 1 for the coordinates
+//! measured in radians or metres (attitude quaternions, hinge coordinates,
+//! gimbal angles), so that `rtol` is the error allowed per radian however
+//! small the angle; 0 for rates, wheel speeds and modal coordinates, which
+//! are controlled relative to their size, down to `atol`. The motor-work
+//! monitor is not controlled (it does not feed back into the motion). The
+//! norm is the largest weighted component, so a tolerance bounds every
+//! component's local error, not an average over the state.
+
+/// The groups of the state vector, each with its reference magnitude.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StateGroup {
+    /// Components of a unit quaternion (a free or spherical hinge).
+    Attitude,
+    /// Other hinge coordinates: angles [rad] and translations [m].
+    HingeCoordinate,
+    /// Hinge speeds [rad/s, m/s].
+    Rate,
+    /// Modal coordinates and their rates.
+    Modal,
+    /// Gimbal angles [rad].
+    GimbalAngle,
+    /// Gimbal rates [rad/s].
+    GimbalRate,
+    /// Wheel speeds relative to their gimbal [rad/s].
+    WheelSpeed,
+    /// The motor-work monitor [J] (not controlled).
+    MotorWork,
+}
+
+impl StateGroup {
+    /// `r_g` of eq. (S4); `None` for a group outside the error control.
+    pub fn reference(self) -> Option<f64> {
+        match self {
+            StateGroup::Attitude | StateGroup::HingeCoordinate | StateGroup::GimbalAngle => {
+                Some(1.0)
+            }
+            StateGroup::Rate
+            | StateGroup::Modal
+            | StateGroup::GimbalRate
+            | StateGroup::WheelSpeed => Some(0.0),
+            StateGroup::MotorWork => None,
+        }
+    }
+}
+
+/// Per-component reference magnitudes of eq. (S4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ErrorWeights {
+    /// `r_g` of each component; negative for an uncontrolled one.
+    reference: Vec<f64>,
+}
+
+impl ErrorWeights {
+    /// Every component relative to its size, as eq. (9.2) of
+    /// docs/derivation.md §9 (`r_g = 0`).
+    pub fn uniform(n: usize) -> Self {
+        ErrorWeights {
+            reference: vec![0.0; n],
+        }
+    }
+
+    /// The weights of a state whose component `i` is in `groups[i]`.
+    pub fn of_groups(groups: &[StateGroup]) -> Self {
+        ErrorWeights {
+            reference: groups
+                .iter()
+                .map(|g| g.reference().unwrap_or(-1.0))
+                .collect(),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.reference.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.reference.is_empty()
+    }
+
+    /// `max_i |h e_i| / sc_i`, eq. (S5), with `sc_i` of eq. (S4).
+    pub fn norm(&self, rtol: f64, atol: f64, y: &[f64], y_new: &[f64], h: f64, e: &[f64]) -> f64 {
+        let mut worst: f64 = 0.0;
+        for i in 0..e.len() {
+            let r = self.reference[i];
+            if r < 0.0 {
+                continue;
+            }
+            let sc = atol + rtol * y[i].abs().max(y_new[i].abs()).max(r);
+            worst = worst.max((h * e[i]).abs() / sc);
+        }
+        worst
+    }
+}
