@@ -1,0 +1,420 @@
+//! `cargo bench --bench accuracy`: work–precision of every solver
+//! (docs/solvers.md §6). For each case — the torqued bus (`bus_4vscmg` with
+//! constant motor torques, `benches/data/bus_4vscmg_torques.csv`), the
+//! flexible-array bus and the space robot with its manoeuvre — it runs
+//! `gyroflex simulate`'s own loop (`cli::simulate::run_to`, dense output
+//! rows) at a ladder of settings, measures the largest gimbal-angle error
+//! and attitude error of the base body over the output rows against a
+//! converged reference (DOP853 at rtol 1e-13, cross-checked by RK4 with
+//! Richardson extrapolation), and the CPU time (median of 5 runs). Prints
+//! a Markdown table per case and the cheapest setting per accuracy level,
+//! writes `docs/work_precision.svg`, then measures the goal: the whole
+//! `gyroflex simulate` process (start-up and output included) on the
+//! torqued bus, median of 11 runs of the child's CPU time (`getrusage`).
+
+use gyroflex::cli::simulate::{run_to, Observer, RunOptions};
+use gyroflex::csv::read_inputs;
+use gyroflex::model::{Method, Model};
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// One work–precision case.
+struct Case {
+    name: &'static str,
+    model: &'static str,
+    inputs: Option<&'static str>,
+    /// The settings tried: (method, RK4 step or adaptive rtol).
+    ladder: Vec<(Method, f64)>,
+}
+
+/// A setting's measured cost and errors.
+#[derive(Debug, Clone, Copy)]
+struct Point {
+    method: Method,
+    value: f64,
+    cpu: f64,
+    gimbal: f64,
+    attitude: f64,
+}
+
+/// The model of `case` with one solver setting (atol = 1e-3 rtol).
+fn with_setting(case: &Case, method: Method, value: f64) -> Model {
+    let mut m = Model::from_file(&root().join(case.model)).unwrap();
+    m.solver.method = method;
+    if method == Method::Rk4 {
+        m.solver.step = value;
+    } else {
+        m.solver.rtol = value;
+        m.solver.atol = 1e-3 * value;
+        m.solver.step = 1e-3;
+    }
+    m
+}
+
+/// The CSV rows `gyroflex simulate` writes for `model`.
+fn rows(case: &Case, model: Model) -> (Vec<String>, Vec<Vec<f64>>) {
+    let opts = RunOptions {
+        t_end: None,
+        dt_out: None,
+        inputs: case.inputs.map(|p| read_inputs(&root().join(p)).unwrap()),
+    };
+    let mut out = Vec::new();
+    Observer::silent(|obs| run_to(model, &opts, &mut out, obs)).unwrap();
+    let text = String::from_utf8(out).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let data = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (header, data)
+}
+
+/// The columns compared: every gimbal angle, the base body's quaternion.
+fn columns(header: &[String]) -> (Vec<usize>, [usize; 4]) {
+    let gimbals = (0..header.len())
+        .filter(|&i| header[i].ends_with(".gamma"))
+        .collect();
+    let q0 = header.iter().position(|h| h.ends_with(".quat[1]")).unwrap();
+    (gimbals, [q0, q0 + 1, q0 + 2, q0 + 3])
+}
+
+/// The largest gimbal-angle difference and the largest rotation angle
+/// between the attitudes of two runs over their rows.
+fn errors(header: &[String], a: &[Vec<f64>], b: &[Vec<f64>]) -> (f64, f64) {
+    let (g, q) = columns(header);
+    let (mut eg, mut ea) = (0.0f64, 0.0f64);
+    for (ra, rb) in a.iter().zip(b) {
+        for &i in &g {
+            eg = eg.max((ra[i] - rb[i]).abs());
+        }
+        let p = [ra[q[0]], ra[q[1]], ra[q[2]], ra[q[3]]];
+        let r = [rb[q[0]], rb[q[1]], rb[q[2]], rb[q[3]]];
+        ea = ea.max(rotation_between(&p, &r));
+    }
+    (eg, ea)
+}
+
+/// The angle [rad] of the rotation `p* ⊗ r` between two attitudes (each
+/// normalised): `2 atan2(|vec|, |scalar|)`, accurate for small angles.
+fn rotation_between(p: &[f64; 4], r: &[f64; 4]) -> f64 {
+    use gyroflex::math::rotation::{quat_mul, quat_norm};
+    let (np, nr) = (quat_norm(p), quat_norm(r));
+    let pc = [p[0] / np, -p[1] / np, -p[2] / np, -p[3] / np];
+    let ru = [r[0] / nr, r[1] / nr, r[2] / nr, r[3] / nr];
+    let d = quat_mul(&pc, &ru);
+    2.0 * (d[1] * d[1] + d[2] * d[2] + d[3] * d[3])
+        .sqrt()
+        .atan2(d[0].abs())
+}
+
+/// Process CPU time [s] of this process so far.
+fn cpu_now() -> f64 {
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v[v.len() / 2]
+}
+
+/// Measures one setting: median CPU of `runs` runs, errors against `reference`.
+fn measure(case: &Case, m: Method, v: f64, reference: &[Vec<f64>], runs: usize) -> Point {
+    let mut cpu = Vec::new();
+    let mut last = None;
+    for _ in 0..runs {
+        let model = with_setting(case, m, v);
+        let t = cpu_now();
+        let r = rows(case, model);
+        cpu.push(cpu_now() - t);
+        last = Some(r);
+    }
+    let (header, data) = last.unwrap();
+    let (gimbal, attitude) = errors(&header, &data, reference);
+    Point {
+        method: m,
+        value: v,
+        cpu: median(cpu),
+        gimbal,
+        attitude,
+    }
+}
+
+fn main() {
+    let filter = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    let mut svg_series = Vec::new();
+    let mut summary = Vec::new();
+    for case in cases() {
+        if filter.as_deref().is_some_and(|f| !case.name.contains(f)) {
+            continue;
+        }
+        let points = run_case(&case);
+        summary.push((case.name, cheapest(&points)));
+        svg_series.push((case.name, points));
+    }
+    print_cheapest(&summary);
+    if filter.is_none() {
+        let path = root().join("docs/work_precision.svg");
+        std::fs::write(&path, svg(&svg_series)).unwrap();
+        println!("\nwrote {}", path.display());
+    }
+    if filter.as_deref().is_none_or(|f| "torqued bus".contains(f)) {
+        process_goal();
+    }
+}
+
+fn cases() -> Vec<Case> {
+    let adaptive = |m: Method, tols: &[f64]| tols.iter().map(move |&t| (m, t)).collect::<Vec<_>>();
+    let mut bus: Vec<(Method, f64)> = [2e-3, 1e-3, 5e-4, 2.5e-4]
+        .iter()
+        .map(|&h| (Method::Rk4, h))
+        .collect();
+    bus.extend(adaptive(Method::Dopri5, &[1e-6, 1e-8, 1e-10, 1e-12]));
+    bus.extend(adaptive(
+        Method::Dop853,
+        &[1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12],
+    ));
+    let mut other: Vec<(Method, f64)> = [2e-3, 1e-3, 5e-4]
+        .iter()
+        .map(|&h| (Method::Rk4, h))
+        .collect();
+    other.extend(adaptive(Method::Dopri5, &[1e-6, 1e-8, 1e-10]));
+    other.extend(adaptive(Method::Dop853, &[1e-6, 1e-8, 1e-10, 1e-12]));
+    vec![
+        Case {
+            name: "torqued bus",
+            model: "models/bus_4vscmg.toml",
+            inputs: Some("benches/data/bus_4vscmg_torques.csv"),
+            ladder: bus,
+        },
+        Case {
+            name: "flexible arrays",
+            model: "models/bus_4vscmg_flex_arrays.toml",
+            inputs: None,
+            ladder: other.clone(),
+        },
+        Case {
+            name: "space robot",
+            model: "models/space_robot.toml",
+            inputs: Some("models/space_robot_manoeuvre.csv"),
+            ladder: other,
+        },
+    ]
+}
+
+/// The reference, its cross-check, and every setting of the ladder.
+fn run_case(case: &Case) -> Vec<Point> {
+    let (header, reference) = rows(case, with_setting(case, Method::Dop853, 1e-13));
+    // Cross-check: RK4 at h and h/2, Richardson-extrapolated
+    // (y_h/2 + (y_h/2 − y_h)/15), against the reference.
+    let h = 2.5e-4;
+    let (_, a) = rows(case, with_setting(case, Method::Rk4, h));
+    let (_, b) = rows(case, with_setting(case, Method::Rk4, h / 2.0));
+    let rich: Vec<Vec<f64>> = a
+        .iter()
+        .zip(&b)
+        .map(|(ra, rb)| ra.iter().zip(rb).map(|(x, y)| y + (y - x) / 15.0).collect())
+        .collect();
+    let (cg, ca) = errors(&header, &rich, &reference);
+    println!("\n### {}\n", case.name);
+    println!(
+        "reference DOP853 rtol 1e-13; RK4 {h:e}/{:e} s Richardson-extrapolated differs by {cg:.1e} rad (gimbals), {ca:.1e} rad (attitude)\n",
+        h / 2.0
+    );
+    println!("| method | step / rtol | CPU [ms] | gimbal error [rad] | attitude error [rad] |");
+    println!("|---|---|---|---|---|");
+    let runs = if case.name == "torqued bus" { 5 } else { 3 };
+    let mut points = Vec::new();
+    for &(m, v) in &case.ladder {
+        let p = measure(case, m, v, &reference, runs);
+        println!(
+            "| {} | {:e} | {:.1} | {:.1e} | {:.1e} |",
+            m.name(),
+            v,
+            p.cpu * 1e3,
+            p.gimbal,
+            p.attitude
+        );
+        points.push(p);
+    }
+    points
+}
+
+/// The accuracy levels of the summary (gimbal-angle error, rad), with the
+/// attitude error required 100× smaller (the goal's ratio).
+const LEVELS: [f64; 4] = [1e-3, 1e-5, 1e-7, 1e-9];
+
+/// The cheapest setting meeting each level.
+fn cheapest(points: &[Point]) -> Vec<Option<Point>> {
+    LEVELS
+        .iter()
+        .map(|&l| {
+            points
+                .iter()
+                .filter(|p| p.gimbal <= l && p.attitude <= 0.01 * l)
+                .min_by(|a, b| a.cpu.partial_cmp(&b.cpu).unwrap())
+                .copied()
+        })
+        .collect()
+}
+
+fn print_cheapest(summary: &[(&str, Vec<Option<Point>>)]) {
+    println!(
+        "\n### Cheapest setting per accuracy level (gimbal error ≤ level, attitude ≤ level/100)\n"
+    );
+    let head: Vec<String> = LEVELS.iter().map(|l| format!("{l:e} rad")).collect();
+    println!("| case | {} |", head.join(" | "));
+    println!("|---|{}", "---|".repeat(LEVELS.len()));
+    for (name, best) in summary {
+        let cells: Vec<String> = best
+            .iter()
+            .map(|p| match p {
+                Some(p) => format!("{} {:e} ({:.1} ms)", p.method.name(), p.value, p.cpu * 1e3),
+                None => "—".into(),
+            })
+            .collect();
+        println!("| {name} | {} |", cells.join(" | "));
+    }
+}
+
+/// The goal: process CPU of `gyroflex simulate` on the torqued bus at the
+/// cheapest setting meeting 1e-7 rad / 1e-9 rad, median of 11 runs.
+fn process_goal() {
+    let exe = env!("CARGO_BIN_EXE_gyroflex");
+    let model = root().join("models/bus_4vscmg.toml");
+    let inputs = root().join("benches/data/bus_4vscmg_torques.csv");
+    println!("\n### Goal: whole `gyroflex simulate` process, torqued bus, 20 s at 10 Hz\n");
+    println!("| setting | process CPU [ms], median of 11 | real-time factor |");
+    println!("|---|---|---|");
+    for (method, rtol) in [("dop853", "1e-10"), ("dop853", "3e-11"), ("dop853", "1e-9")] {
+        let out = std::env::temp_dir().join("gyroflex-accuracy-goal.csv");
+        let cpu: Vec<f64> = (0..11)
+            .map(|_| child_cpu(exe, &model, &inputs, method, rtol, &out))
+            .collect();
+        let m = median(cpu);
+        println!(
+            "| {method} rtol {rtol} | {:.1} | {:.0} |",
+            m * 1e3,
+            20.0 / m
+        );
+    }
+}
+
+/// CPU time [s] of one `gyroflex simulate` child process.
+fn child_cpu(exe: &str, model: &Path, inputs: &Path, method: &str, rtol: &str, out: &Path) -> f64 {
+    let children = || {
+        let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+        unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut u) };
+        let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+        t(u.ru_utime) + t(u.ru_stime)
+    };
+    let atol = format!("{:e}", rtol.parse::<f64>().unwrap() * 1e-3);
+    let before = children();
+    let status = std::process::Command::new(exe)
+        .args([
+            "simulate", "-q", "--method", method, "--rtol", rtol, "--atol", &atol,
+        ])
+        .arg(model)
+        .arg("--input")
+        .arg(inputs)
+        .arg("-o")
+        .arg(out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    children() - before
+}
+
+/// The log–log work–precision plot: one panel per case, gimbal-angle error
+/// against CPU time, one line per method.
+fn svg(series: &[(&str, Vec<Point>)]) -> String {
+    let (pw, ph, m) = (360.0, 300.0, 50.0);
+    let w = pw * series.len() as f64;
+    let mut o = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{ph}" viewBox="0 0 {w} {ph}" font-family="sans-serif" font-size="11">"#
+    );
+    o.push_str(r#"<rect width="100%" height="100%" fill="white"/>"#);
+    let colours = [
+        (Method::Rk4, "#1f77b4"),
+        (Method::Dopri5, "#2ca02c"),
+        (Method::Dop853, "#d62728"),
+    ];
+    for (k, (name, points)) in series.iter().enumerate() {
+        let x0 = k as f64 * pw;
+        let finite: Vec<&Point> = points.iter().filter(|p| p.gimbal > 0.0).collect();
+        let lx = |c: f64| c.log10();
+        let (xmin, xmax) = bounds(finite.iter().map(|p| lx(p.cpu * 1e3)));
+        let (ymin, ymax) = bounds(finite.iter().map(|p| p.gimbal.log10()));
+        let px = |v: f64| x0 + m + (v - xmin) / (xmax - xmin) * (pw - 1.5 * m);
+        let py = |v: f64| ph - m - (v - ymin) / (ymax - ymin) * (ph - 1.8 * m);
+        o.push_str(&format!(
+            r#"<rect x="{}" y="{}" width="{}" height="{}" fill="none" stroke="black"/><text x="{}" y="18" text-anchor="middle" font-size="13">{name}</text>"#,
+            x0 + m, 0.8 * m, pw - 1.5 * m, ph - 1.8 * m, x0 + m + 0.5 * (pw - 1.5 * m)
+        ));
+        for e in (xmin.floor() as i32)..=(xmax.ceil() as i32) {
+            let v = e as f64;
+            if v >= xmin && v <= xmax {
+                o.push_str(&format!(
+                    r#"<text x="{}" y="{}" text-anchor="middle">1e{e}</text>"#,
+                    px(v),
+                    ph - m + 14.0
+                ));
+            }
+        }
+        for e in (ymin.floor() as i32)..=(ymax.ceil() as i32) {
+            let v = e as f64;
+            if v >= ymin && v <= ymax {
+                o.push_str(&format!(
+                    r#"<text x="{}" y="{}" text-anchor="end">1e{e}</text>"#,
+                    x0 + m - 4.0,
+                    py(v) + 4.0
+                ));
+            }
+        }
+        o.push_str(&format!(
+            r#"<text x="{}" y="{}" text-anchor="middle">CPU per run [ms]</text>"#,
+            x0 + m + 0.5 * (pw - 1.5 * m),
+            ph - 12.0
+        ));
+        if k == 0 {
+            o.push_str(&format!(r#"<text x="12" y="{}" transform="rotate(-90 12 {})" text-anchor="middle">max gimbal-angle error [rad]</text>"#, ph / 2.0, ph / 2.0));
+        }
+        for (j, &(method, colour)) in colours.iter().enumerate() {
+            let pts: Vec<String> = finite
+                .iter()
+                .filter(|p| p.method == method)
+                .map(|p| format!("{:.1},{:.1}", px(lx(p.cpu * 1e3)), py(p.gimbal.log10())))
+                .collect();
+            o.push_str(&format!(
+                r#"<polyline fill="none" stroke="{colour}" stroke-width="1.5" points="{}"/>"#,
+                pts.join(" ")
+            ));
+            for p in &pts {
+                let (x, y) = p.split_once(',').unwrap();
+                o.push_str(&format!(
+                    r#"<circle cx="{x}" cy="{y}" r="2.5" fill="{colour}"/>"#
+                ));
+            }
+            o.push_str(&format!(
+                r#"<text x="{}" y="{}" fill="{colour}">{}</text>"#,
+                x0 + pw - 0.5 * m - 45.0,
+                0.8 * m + 14.0 + 13.0 * j as f64,
+                method.name()
+            ));
+        }
+    }
+    o.push_str("</svg>\n");
+    o
+}
+
+fn bounds(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    (lo - 0.1, hi + 0.1)
+}
