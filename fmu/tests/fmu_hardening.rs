@@ -512,11 +512,11 @@ fn set_int(inst: &Inst, vr: u32, x: i32) -> fmi2Status {
 
 /// `solver.method` and `solver.formulation` are Enumerations, read and
 /// set with fmi2GetInteger/fmi2SetInteger: setting `solver.method` to
-/// dopri5 gives the CLI's DOPRI5 run bit for bit; a value that is no item,
+/// dopri5 gives the CLI's DOPRI5 run with every row ending a step (`run_stepped`) bit for bit; a value that is no item,
 /// a Real access and an Integer access to a Real are errors.
 #[test]
 fn enumerations_are_integers_and_select_the_method() {
-    use gyroflex::cli::simulate::{run, RunOptions};
+    use gyroflex::cli::simulate::{run_stepped, RunOptions};
     let model = bus();
     let u = package(&model);
     let api = u.load();
@@ -565,7 +565,7 @@ fn enumerations_are_integers_and_select_the_method() {
     let mut spec = model.spec.clone();
     spec.solver.method = Method::Dopri5;
     let dopri5 = Model::from_spec(&spec).unwrap();
-    let csv = run(dopri5.clone(), &RunOptions::default()).unwrap();
+    let csv = run_stepped(dopri5.clone(), &RunOptions::default()).unwrap();
     let (_, expected) = parse_csv(&csv);
     assert_eq!(set_int(&inst, method, 1), fmi2OK);
     inst.setup_and_init(0.0, None);

@@ -835,8 +835,9 @@ fn the_experiment_tolerance_sets_the_adaptive_integrators_rtol() {
     let model = Model::from_spec(&spec).unwrap();
     spec.solver.rtol = 1e-11;
     let tight = Model::from_spec(&spec).unwrap();
-    let (_, own) = parse_csv(&run(model.clone(), &RunOptions::default()).unwrap());
-    let (_, expected) = parse_csv(&run(tight, &RunOptions::default()).unwrap());
+    use gyroflex::cli::simulate::run_stepped;
+    let (_, own) = parse_csv(&run_stepped(model.clone(), &RunOptions::default()).unwrap());
+    let (_, expected) = parse_csv(&run_stepped(tight, &RunOptions::default()).unwrap());
     assert_ne!(bits(&own), bits(&expected));
     let u = package(&model);
     let api = u.load();

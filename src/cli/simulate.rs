@@ -92,6 +92,25 @@ pub fn run(model: Model, opts: &RunOptions) -> Result<String, String> {
     String::from_utf8(out).map_err(|e| e.to_string())
 }
 
+/// [`run`] with every row ending a step, as the FMU steps from one
+/// communication point to the next: the rows an FMU run with
+/// `output_interval = dt_out` reproduces bit for bit, whatever the method.
+pub fn run_stepped(model: Model, opts: &RunOptions) -> Result<String, String> {
+    let mut out = Vec::new();
+    Observer::silent(|obs| run_rows(model, opts, &mut out, obs, Rows::EndSteps))?;
+    String::from_utf8(out).map_err(|e| e.to_string())
+}
+
+/// How the rows relate to the integrator's steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Rows {
+    /// Every row ends a step (`Simulation::advance_to`), as in the FMU.
+    EndSteps,
+    /// The integrator takes its own steps; rows inside a step come from
+    /// its dense output.
+    Dense,
+}
+
 /// The span, output step and step count of a run, checked against the
 /// limits (docs/model-format.md, "Limits").
 fn checked_span(model: &Model, opts: &RunOptions) -> Result<(f64, f64, f64), String> {
@@ -255,16 +274,34 @@ impl RowWriter<'_, '_> {
 
 /// Runs a simulation, writing the CSV to `out` row by row; `obs.warn`
 /// receives the drift monitor's warnings, `obs.note` the note of a
-/// shortened RK4 step, `obs.progress` is called after every row. The integrator takes
-/// its own steps; a row between two steps comes from the dense output
-/// (docs/solvers.md §2), the inputs being held over a step, and a step
-/// never crosses the time of an input row. On failure the rows written
-/// stay, a last line `# incomplete: …` says why, and the error is returned.
+/// shortened RK4 step, `obs.progress` is called after every row. With
+/// DOPRI5 and DOP853 the integrator takes its own steps and a row between
+/// two steps comes from the dense output (docs/solvers.md §2), the inputs
+/// being held over a step; a step never crosses the time of an input row.
+/// With RK4, whose step is fixed anyway, every row ends a step, so that the
+/// FMU reproduces the rows bit for bit (docs/fmu.md). On failure the rows
+/// written stay, a last line `# incomplete: …` says why, and the error is
+/// returned.
 pub fn run_to(
     model: Model,
     opts: &RunOptions,
     out: &mut dyn Write,
     obs: &mut Observer,
+) -> Result<RunSummary, String> {
+    let rows = match model.solver.method.is_adaptive() {
+        true => Rows::Dense,
+        false => Rows::EndSteps,
+    };
+    run_rows(model, opts, out, obs, rows)
+}
+
+/// [`run_to`] with the rows made as `mode` says.
+fn run_rows(
+    model: Model,
+    opts: &RunOptions,
+    out: &mut dyn Write,
+    obs: &mut Observer,
+    mode: Rows,
 ) -> Result<RunSummary, String> {
     let (t0, t_end, dt) = checked_span(&model, opts)?;
     let table = VariableTable::new(&model);
@@ -292,7 +329,11 @@ pub fn run_to(
         next: 0,
     };
     let times = OutputTimes::new(t0, t_end, dt);
-    if let Err(e) = write_all_rows(&mut sim, &mut feed, times, dt, &mut w) {
+    let written = match mode {
+        Rows::Dense => write_all_rows(&mut sim, &mut feed, times, dt, &mut w),
+        Rows::EndSteps => write_rows_ending_steps(&mut sim, &mut feed, times, &mut w),
+    };
+    if let Err(e) = written {
         let msg = match e {
             RunError::Sim(e) => explained(&sim, &e),
             RunError::Io(m) => return Err(m),
@@ -354,6 +395,38 @@ impl InputFeed<'_> {
     fn next_time(&self) -> Option<f64> {
         self.rows.get(self.next).map(|r| r.0)
     }
+
+    /// Advances to `t_out` through the input rows due before it, each
+    /// interval ending a step.
+    fn advance_to(&mut self, sim: &mut Simulation, t_out: f64) -> Result<(), SimError> {
+        loop {
+            self.apply_due(sim)?;
+            let t_next = match self.next_time() {
+                Some(tr) if tr < t_out => tr,
+                _ => t_out,
+            };
+            sim.advance_to(t_next)?;
+            if t_next >= t_out {
+                break;
+            }
+        }
+        self.apply_due(sim)
+    }
+}
+
+/// Every output time ends a step ([`Rows::EndSteps`]).
+fn write_rows_ending_steps(
+    sim: &mut Simulation,
+    feed: &mut InputFeed,
+    times: OutputTimes,
+    w: &mut RowWriter,
+) -> Result<(), RunError> {
+    for t_out in times {
+        feed.advance_to(sim, t_out)?;
+        w.row(sim)?;
+        w.flush_row().map_err(RunError::Io)?;
+    }
+    Ok(())
 }
 
 /// Steps the simulation through the output times: each step ends at the
