@@ -34,3 +34,50 @@ pub fn groups(model: &Model) -> Vec<StateGroup> {
 pub fn weights(model: &Model) -> ErrorWeights {
     ErrorWeights::of_groups(&groups(model))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The built-in bus: its state `[r (3) | quaternion (4) | u (6) | γ (4)
+    /// | γ̇ (4) | Ω (4) | W_motor]` falls into the documented groups
+    /// (docs/solvers.md §3), and a gimbal at 0 rad is held to `rtol` per
+    /// radian while a wheel at 600 rad/s is held relative to its speed.
+    #[test]
+    fn the_bus_state_falls_into_its_groups() {
+        let m = crate::examples::builtin().unwrap();
+        let g = groups(&m);
+        use StateGroup::*;
+        let want: Vec<StateGroup> = [HingeCoordinate; 3]
+            .into_iter()
+            .chain([Attitude; 4])
+            .chain([Rate; 6])
+            .chain([GimbalAngle; 4])
+            .chain([GimbalRate; 4])
+            .chain([WheelSpeed; 4])
+            .chain([MotorWork])
+            .collect();
+        assert_eq!(g, want);
+        let w = weights(&m);
+        let n = g.len();
+        let (rtol, atol) = (1e-9, 1e-12);
+        // One component in error by exactly its allowed amount: norm 1.
+        let unit_error = |i: usize, y: f64| {
+            let (mut e, mut x) = (vec![0.0; n], vec![0.0; n]);
+            x[i] = y;
+            e[i] = atol + rtol * y.abs().max(g[i].reference().unwrap());
+            w.norm(rtol, atol, &x, &x, 1.0, &e)
+        };
+        assert!(
+            (unit_error(13, 0.0) - 1.0).abs() < 1e-12,
+            "gimbal angle at 0"
+        );
+        assert!((unit_error(21, 600.0) - 1.0).abs() < 1e-12, "wheel speed");
+        // A gimbal-angle error of rtol at γ = 0 is within the tolerance,
+        // and the motor work is not controlled at all.
+        let mut e = vec![0.0; n];
+        e[13] = 0.9 * rtol;
+        e[n - 1] = 1.0;
+        assert!(w.norm(rtol, atol, &vec![0.0; n], &vec![0.0; n], 1.0, &e) < 1.0);
+    }
+}
