@@ -300,6 +300,8 @@ struct Vars {
     /// Real parameters with their start values.
     params: Vec<(u32, ParamKey, f64)>,
     enums: Vec<u32>,
+    /// The item values of each of `enums`.
+    enum_items: Vec<Vec<i32>>,
     strings: Vec<u32>,
 }
 
@@ -312,6 +314,7 @@ impl Vars {
             inputs: Vec::new(),
             params: Vec::new(),
             enums: Vec::new(),
+            enum_items: Vec::new(),
             strings: Vec::new(),
         };
         for (i, x) in t.variables.iter().enumerate() {
@@ -319,7 +322,11 @@ impl Vars {
             match (x.causality, x.kind) {
                 (FmuCausality::Output, _) => v.outputs.push(vr),
                 (FmuCausality::Input, _) => v.inputs.push(vr),
-                (_, FmuKind::Param(k)) if k.enumeration().is_some() => v.enums.push(vr),
+                (_, FmuKind::Param(k)) if k.enumeration().is_some() => {
+                    v.enums.push(vr);
+                    let items = k.enumeration().map_or(&[][..], |e| e.items);
+                    v.enum_items.push(items.iter().map(|i| i.1).collect());
+                }
                 (_, FmuKind::Param(k)) => v.params.push((vr, k, k.get(&model.spec))),
                 (_, FmuKind::Str(_)) => v.strings.push(vr),
                 _ => {}
@@ -930,14 +937,17 @@ impl Fuzz {
         } else {
             let vals: Vec<i32> = vrs
                 .iter()
-                .map(|_| self.rng.pick(&[0, 1, 1, 2, 3, -1, i32::MAX, i32::MIN]))
+                .map(|_| self.rng.pick(&[0, 1, 1, 2, 2, 3, -1, i32::MAX, i32::MIN]))
                 .collect();
-            // 0 and 1 are items of both; 2 only of solver.formulation.
-            let method = self.vars.enums[0];
+            // A value that is not an item of that variable's Enumeration.
+            let items_of = |vr: u32| {
+                let k = self.vars.enums.iter().position(|&e| e == vr);
+                k.map(|k| self.vars.enum_items[k].clone()).unwrap_or_default()
+            };
             let no_item = vrs
                 .iter()
                 .zip(&vals)
-                .any(|(&vr, &x)| !((0..=1).contains(&x) || (x == 2 && vr != method)));
+                .any(|(&vr, x)| !items_of(vr).contains(x));
             let fixed = !matches!(self.state, State::Instantiated | State::InitializationMode)
                 && !vrs.is_empty();
             let bad = not_enum || no_item || fixed;
