@@ -84,6 +84,13 @@ pub enum ParamKey {
     GammaDot0(usize),
     Omega0(usize),
     DeviceMass(usize),
+    /// Component `k` of a device's gimbal axis ĝ, spin axis ŝ0 (at γ = 0)
+    /// and mounting point, in the carrying body's frame (docs/derivation.md
+    /// §5). Set, they re-define the device: the rebuilt model checks that the
+    /// axes are unit and perpendicular to 1e-6 and removes that round-off.
+    GimbalAxis(usize, usize),
+    SpinAxis(usize, usize),
+    DevicePosition(usize, usize),
     /// Index into [`DEVICE_INERTIAS`].
     DeviceInertia(usize, usize),
     GimbalBandwidth(usize),
@@ -265,6 +272,9 @@ impl ParamKey {
             GammaDot0(d) => spec.vscmgs[d].gamma_dot0,
             Omega0(d) => spec.vscmgs[d].omega0,
             DeviceMass(d) => spec.vscmgs[d].mass,
+            GimbalAxis(d, k) => spec.vscmgs[d].gimbal_axis[k],
+            SpinAxis(d, k) => spec.vscmgs[d].spin_axis[k],
+            DevicePosition(d, k) => spec.vscmgs[d].position[k],
             DeviceInertia(d, k) => {
                 let v = &spec.vscmgs[d];
                 [v.i_gs, v.i_gt, v.i_gg, v.i_ws, v.i_wt][k]
@@ -326,8 +336,9 @@ impl ParamKey {
     }
 
     /// Whether the model uses the parameter: a device's servo settings
-    /// matter only for a motor its drive mode puts under servo control
-    /// (they are not FMU variables otherwise).
+    /// matter only for a motor its drive mode puts under servo control, and
+    /// its position only when it is not on a node of a flexible body (it
+    /// sits at the node); they are not FMU variables otherwise.
     pub fn used_by(self, model: &Model) -> bool {
         use ParamKey::*;
         match self {
@@ -339,6 +350,7 @@ impl ParamKey {
                 .devices
                 .get(d)
                 .is_some_and(|x| x.wheel == Channel::Servo),
+            DevicePosition(d, _) => model.devices.get(d).is_some_and(|x| x.node.is_none()),
             _ => true,
         }
     }
@@ -403,6 +415,9 @@ impl ParamKey {
             GammaDot0(d) => spec.vscmgs[d].gamma_dot0 = value,
             Omega0(d) => spec.vscmgs[d].omega0 = value,
             DeviceMass(d) => spec.vscmgs[d].mass = value,
+            GimbalAxis(d, k) => spec.vscmgs[d].gimbal_axis[k] = value,
+            SpinAxis(d, k) => spec.vscmgs[d].spin_axis[k] = value,
+            DevicePosition(d, k) => spec.vscmgs[d].position[k] = value,
             DeviceInertia(d, k) => {
                 let v = &mut spec.vscmgs[d];
                 *[
@@ -626,6 +641,29 @@ const DEVICE_STATE: [DeviceScalar; 4] = [
     ),
 ];
 
+/// The geometry of a device, one parameter per component: field, key, unit,
+/// description (`{n}`: the device, `{ax}`: the component).
+const DEVICE_GEOMETRY: [(&str, ListKey, &str, &str); 3] = [
+    (
+        "gimbal_axis",
+        ParamKey::GimbalAxis,
+        "1",
+        "Gimbal axis of {n} (unit), frame of its body, {ax}",
+    ),
+    (
+        "spin_axis",
+        ParamKey::SpinAxis,
+        "1",
+        "Spin axis of {n} at gimbal angle 0 (unit, perpendicular to the gimbal axis), frame of its body, {ax}",
+    ),
+    (
+        "position",
+        ParamKey::DevicePosition,
+        "m",
+        "Mounting point of {n}, frame of its body, {ax}",
+    ),
+];
+
 /// What each of [`DEVICE_INERTIAS`] is.
 const DEVICE_INERTIA_MEANINGS: [&str; 5] = [
     "Gimbal inertia about the spin axis",
@@ -803,8 +841,8 @@ fn body_parameters(out: &mut Vec<Parameter>, b: usize, body: &BodySpec) {
     }
 }
 
-/// Device `d`'s (named `n`) parameters: initial state and mass, inertias,
-/// servo settings.
+/// Device `d`'s (named `n`) parameters: initial state and mass, geometry,
+/// inertias, servo settings.
 fn device_parameters(out: &mut Vec<Parameter>, d: usize, n: &str) {
     let scalar = |out: &mut Vec<Parameter>, (field, key, unit, what): DeviceScalar| {
         out.push(Parameter {
@@ -816,6 +854,16 @@ fn device_parameters(out: &mut Vec<Parameter>, d: usize, n: &str) {
     };
     for row in DEVICE_STATE {
         scalar(out, row);
+    }
+    for (field, key, unit, what) in DEVICE_GEOMETRY {
+        for (k, ax) in ["x", "y", "z"].iter().enumerate() {
+            out.push(Parameter {
+                name: format!("{n}.{field}[{}]", k + 1),
+                key: key(d, k),
+                unit,
+                description: fill(what, &[("ax", ax), ("n", n)]),
+            });
+        }
     }
     for (k, name) in DEVICE_INERTIAS.iter().enumerate() {
         out.push(Parameter {

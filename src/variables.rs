@@ -30,6 +30,14 @@ pub enum Var {
     Omega(usize),
     GimbalTorque(usize),
     WheelTorque(usize),
+    /// Device `d`'s spin axis ŝ and transverse axis t̂ now (eq. (5.1)),
+    /// component `i` in the frame of the body carrying it.
+    SpinAxisNow(usize, usize),
+    TransverseAxisNow(usize, usize),
+    /// Column `d` of the cluster's angular-momentum Jacobians ∂h/∂γ and
+    /// ∂h/∂Ω (eq. (5.9)), carrying body's frame, component `i`.
+    DhDgamma(usize, usize),
+    DhDOmega(usize, usize),
     SysH(usize),
     SysP(usize),
     SysT,
@@ -197,6 +205,21 @@ const DEVICE: [Entry; 5] = [
         "Gimbal motor torque of {n} ({gimbal})"),
     entry("{n}.u_s", |d, _, _| Var::WheelTorque(d), Output, Same("N.m", 1),
         "Wheel motor torque of {n} ({wheel})"),
+];
+
+/// Per device: its current axes and its columns of the cluster's
+/// angular-momentum Jacobians, so that a steering law needs nothing from the
+/// model file (docs/control.md).
+#[rustfmt::skip]
+const DEVICE_AXES: [Entry; 4] = [
+    entry("{n}.spin_axis_now[{i}]", |d, _, i| Var::SpinAxisNow(d, i), Output, Same("1", 3),
+        "Spin axis of {n} at its current gimbal angle, frame of its body, {x}"),
+    entry("{n}.transverse_axis_now[{i}]", |d, _, i| Var::TransverseAxisNow(d, i), Output,
+        Same("1", 3), "Transverse axis (gimbal x spin) of {n} now, frame of its body, {x}"),
+    entry("{n}.dh_dgamma[{i}]", |d, _, i| Var::DhDgamma(d, i), Output, Same("N.m.s/rad", 3),
+        "Derivative of the angular momentum of {n} by its gimbal angle, frame of its body, {x}"),
+    entry("{n}.dh_dOmega[{i}]", |d, _, i| Var::DhDOmega(d, i), Output, Same("N.m.s2/rad", 3),
+        "Derivative of the angular momentum of {n} by its wheel speed, frame of its body, {x}"),
 ];
 
 /// The system as a whole.
@@ -385,6 +408,7 @@ impl VariableTable {
         });
         for (_, device) in devices.clone() {
             push(&mut v, &DEVICE, device);
+            push(&mut v, &DEVICE_AXES, device);
         }
         push(&mut v, &SYSTEM, Object::default());
         for (d, device) in devices {

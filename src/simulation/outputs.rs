@@ -7,6 +7,7 @@ use crate::flex::body::FlexBody;
 use crate::model::Model;
 use crate::system::{Inputs, Motion, State, StateLayout, SystemQuantities};
 use crate::variables::{read_input, Var};
+use nalgebra::{Matrix3, Vector3};
 
 /// The outputs of a simulation at its current state, valid while borrowed
 /// (from [`Simulation::evaluate`]).
@@ -65,6 +66,10 @@ impl<'a> Outputs<'a> {
             Var::Omega(i) => x[l.omega().start + i],
             Var::GimbalTorque(i) => mo.torques[i].u_g,
             Var::WheelTorque(i) => mo.torques[i].u_s,
+            Var::SpinAxisNow(d, i) => out.device_axes_in_body(d).0[i],
+            Var::TransverseAxisNow(d, i) => out.device_axes_in_body(d).1[i],
+            Var::DhDgamma(d, i) => out.momentum_jacobians(d).0[i],
+            Var::DhDOmega(d, i) => out.momentum_jacobians(d).1[i],
             Var::SysH(i) => q.h_N[i],
             Var::SysP(i) => q.p_N[i],
             Var::SysT => q.kinetic,
@@ -91,6 +96,40 @@ impl<'a> Outputs<'a> {
             }
             _ => read_input(out.inputs(), var).expect("an input variable"),
         }
+    }
+}
+
+impl Outputs<'_> {
+    /// Device `d`'s spin and transverse axes now, eq. (5.1), in the frame of
+    /// the body carrying it (for a device on a node of a flexible body they
+    /// include the node's elastic rotation).
+    fn device_axes_in_body(&self, d: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let dm = &self.motion().devices[d];
+        let c_b_n = self.body_from_inertial(d);
+        (c_b_n * dm.s_N, c_b_n * dm.t_N)
+    }
+
+    /// `C_B_N` of the body carrying device `d`.
+    fn body_from_inertial(&self, d: usize) -> Matrix3<f64> {
+        let b = self.model().devices[d].body;
+        self.motion().bodies[b].C_N_B.transpose()
+    }
+
+    /// Device `d`'s columns of the cluster's angular-momentum Jacobians,
+    /// carrying body's frame. From `h = J ω_n + J_g γ̇ ĝ + I_Ws Ω ŝ` (5.2),
+    /// with `∂ŝ/∂γ = t̂`, `∂t̂/∂γ = −ŝ` (5.1):
+    ///
+    /// `∂h/∂γ = I_Ws Ω t̂ + (J_s − J_t)(t̂ ŝᵀ + ŝ t̂ᵀ) ω_n`,  `∂h/∂Ω = I_Ws ŝ`  (5.9)
+    fn momentum_jacobians(&self, d: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let dev = &self.model().devices[d];
+        let dm = &self.motion().devices[d];
+        let l = StateLayout::of(self.model());
+        let omega = self.state().x[l.omega().start + d];
+        let (s, t, w) = (dm.s_N, dm.t_N, dm.omega_nN_N);
+        let dh_dgamma =
+            t * (dev.i_ws * omega) + (t * s.dot(&w) + s * t.dot(&w)) * (dev.j_s - dev.j_t);
+        let c_b_n = self.body_from_inertial(d);
+        (c_b_n * dh_dgamma, c_b_n * (s * dev.i_ws))
     }
 }
 
