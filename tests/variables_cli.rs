@@ -138,7 +138,7 @@ fn the_documentation_has_starts_capabilities_drive_modes_and_the_tree() {
     assert!(h.contains("<th>start</th>"), "start column");
     assert!(h.contains("<h2>Capabilities</h2>"));
     assert!(h.contains("<td><code>canGetAndSetFMUstate</code></td><td>true</td>"));
-    assert!(h.contains("<td><code>providesDirectionalDerivative</code></td><td>false</td>"));
+    assert!(h.contains("<td><code>providesDirectionalDerivative</code></td><td>true</td>"));
     assert!(h.contains("<h2>Drive modes</h2>"));
     let d = &m.devices[0];
     assert!(

@@ -14,6 +14,9 @@ use gyroflex::simulation::Simulation;
 use gyroflex::simulation::{likely_cause, Snapshot, DRIFT_WARNING};
 use std::ffi::{CStr, CString};
 
+mod derivatives;
+use derivatives::DerivativeBuffers;
+
 /// A failed call: the status to return and the message to log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fault {
@@ -308,6 +311,9 @@ pub struct Instance {
     last_successful_time: f64,
     /// String values by value reference, kept until the instance is freed.
     strings: Vec<Option<CString>>,
+    /// Buffers of the output derivatives, made with the simulation (taken
+    /// out while a derivative call runs).
+    derivatives: Option<DerivativeBuffers>,
 }
 
 impl Instance {
@@ -382,7 +388,9 @@ impl Instance {
             })
             .collect();
         let start_time = model.simulation.t_start;
+        let derivatives = Some(DerivativeBuffers::new(&sim, table.variables.len()));
         Ok(Instance {
+            derivatives,
             name: CString::new(name.replace('\0', "")).unwrap_or_default(),
             logger,
             logging_on,
@@ -525,6 +533,10 @@ impl Instance {
         })?;
         let inputs = self.sim.inputs().clone();
         self.sim = Simulation::try_new(model).map_err(Fault::error)?;
+        self.derivatives = Some(DerivativeBuffers::new(
+            &self.sim,
+            self.table.variables.len(),
+        ));
         // New initial state: prescribed rates take their commands again
         // (the inputs are pending).
         *self.sim.inputs_mut() = inputs;

@@ -745,29 +745,54 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     )
 }
 
-// ---- Optional capabilities not offered --------------------------------
+// ---- Optional capabilities: derivatives ---------------------------------
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: fmi2Component,
-    _vUnknown_ref: *const fmi2ValueReference,
-    _nUnknown: usize,
-    _vKnown_ref: *const fmi2ValueReference,
-    _nKnown: usize,
-    _dvKnown: *const fmi2Real,
-    _dvUnknown: *mut fmi2Real,
+    vUnknown_ref: *const fmi2ValueReference,
+    nUnknown: usize,
+    vKnown_ref: *const fmi2ValueReference,
+    nKnown: usize,
+    dvKnown: *const fmi2Real,
+    dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
     with(
         c,
         Func::GetDirectionalDerivative,
-        format_args!("fmi2GetDirectionalDerivative(nUnknown = {_nUnknown}, nKnown = {_nKnown})"),
-        |_| {
-            unsupported(
-                Func::GetDirectionalDerivative,
-                "not provided (providesDirectionalDerivative=\"false\")",
-            )
+        format_args!("fmi2GetDirectionalDerivative(nUnknown = {nUnknown}, nKnown = {nKnown})"),
+        |i| {
+            // SAFETY: (A): `vUnknown_ref` and `dvUnknown` have `nUnknown`
+            // elements, `vKnown_ref` and `dvKnown` `nKnown`.
+            let unknowns = unsafe {
+                slice(
+                    vUnknown_ref,
+                    nUnknown,
+                    "fmi2GetDirectionalDerivative: vUnknown_ref",
+                )
+            }?;
+            // SAFETY: as above.
+            let knowns = unsafe {
+                slice(
+                    vKnown_ref,
+                    nKnown,
+                    "fmi2GetDirectionalDerivative: vKnown_ref",
+                )
+            }?;
+            // SAFETY: as above.
+            let dv_known =
+                unsafe { slice(dvKnown, nKnown, "fmi2GetDirectionalDerivative: dvKnown") }?;
+            // SAFETY: as above.
+            let dv_unknown = unsafe {
+                slice_mut(
+                    dvUnknown,
+                    nUnknown,
+                    "fmi2GetDirectionalDerivative: dvUnknown",
+                )
+            }?;
+            i.directional_derivative(unknowns, knowns, dv_known, dv_unknown)
         },
     )
 }

@@ -21,6 +21,8 @@ struct Desc {
     vars: Vec<Sv>,
     outputs: Vec<usize>,
     initial_unknowns: Vec<usize>,
+    /// Every index listed in a `dependencies` of `Outputs`.
+    output_dependencies: Vec<usize>,
     default_experiment: BTreeMap<String, String>,
     /// Enumeration types: items (name, value) by type name.
     enumerations: BTreeMap<String, Vec<(String, String)>>,
@@ -47,6 +49,7 @@ fn parse(xml: &str) -> Desc {
         vars: Vec::new(),
         outputs: Vec::new(),
         initial_unknowns: Vec::new(),
+        output_dependencies: Vec::new(),
         default_experiment: BTreeMap::new(),
         enumerations: BTreeMap::new(),
     };
@@ -96,6 +99,17 @@ fn parse(xml: &str) -> Desc {
             "Unknown" => {
                 let i: usize = a["index"].parse().unwrap();
                 assert!(!a.contains_key("dependencies") || a.contains_key("dependenciesKind"));
+                if let (Some(deps), Some(k)) = (a.get("dependencies"), a.get("dependenciesKind")) {
+                    // One kind per dependency.
+                    assert_eq!(
+                        deps.split_whitespace().count(),
+                        k.split_whitespace().count()
+                    );
+                    if parent == "Outputs" {
+                        deps.split_whitespace()
+                            .for_each(|x| d.output_dependencies.push(x.parse().unwrap()));
+                    }
+                }
                 match parent.as_str() {
                     "Outputs" => d.outputs.push(i),
                     "InitialUnknowns" => d.initial_unknowns.push(i),
@@ -232,7 +246,7 @@ fn model_description_is_complete_and_legal_for_every_model() {
             ("canHandleVariableCommunicationStepSize", "true"),
             ("canGetAndSetFMUstate", "true"),
             ("canSerializeFMUstate", "true"),
-            ("providesDirectionalDerivative", "false"),
+            ("providesDirectionalDerivative", "true"),
             ("canInterpolateInputs", "false"),
             ("maxOutputDerivativeOrder", "0"),
             ("canBeInstantiatedOnlyOncePerProcess", "false"),
@@ -348,6 +362,11 @@ fn model_description_is_complete_and_legal_for_every_model() {
         assert!(!outputs.is_empty());
         assert_eq!(d.outputs, outputs, "{p}");
         assert_eq!(d.initial_unknowns, outputs, "{p}");
+        // Outputs depend directly only on inputs (probed by the packager;
+        // tests/python/test_cosim_derivatives.py checks them numerically).
+        for &i in &d.output_dependencies {
+            assert_eq!(d.vars[i - 1].attrs["causality"], "input", "{p}: index {i}");
+        }
 
         // The archive: forward-slash paths, the cdylib renamed.
         let z = zip::ZipArchive::new(std::fs::File::open(&u.fmu).unwrap()).unwrap();

@@ -1282,27 +1282,66 @@ impl Fuzz {
         );
     }
 
+    /// `fmi2GetDirectionalDerivative`: unknowns drawn mostly from the
+    /// outputs, knowns from the inputs, directions finite or not, and now
+    /// and then a NULL array. Fine only with outputs, inputs, finite
+    /// directions and no NULL array of a non-zero length.
+    fn directional_derivative(&mut self) {
+        let outputs = self.vars.outputs.clone();
+        let inputs = self.vars.inputs.clone();
+        let unknowns = self.vrs(&outputs);
+        let knowns = self.vrs(&inputs);
+        let dv: Vec<f64> = knowns
+            .iter()
+            .map(|_| {
+                self.rng
+                    .pick(&[1.0, -0.5, 1e-3, 0.0, 1e6, f64::NAN, f64::INFINITY])
+            })
+            .collect();
+        let mut out = vec![0.0; unknowns.len()];
+        let null_out = self.rng.chance(0.05) && !unknowns.is_empty();
+        let bad = null_out
+            || unknowns.iter().any(|v| !outputs.contains(v))
+            || knowns.iter().any(|v| !inputs.contains(v))
+            || dv.iter().any(|x| !x.is_finite());
+        let out_ptr = if null_out {
+            null_mut()
+        } else {
+            out.as_mut_ptr()
+        };
+        let s = unsafe {
+            (self.api.GetDirectionalDerivative)(
+                self.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                dv.as_ptr(),
+                out_ptr,
+            )
+        };
+        if s == fmi2OK && out.iter().any(|x| !x.is_finite()) {
+            self.fail("fmi2GetDirectionalDerivative returned OK with a non-finite derivative");
+        }
+        let what = format!(
+            "fmi2GetDirectionalDerivative({unknowns:?}, {knowns:?}, {dv:?}, null out {null_out})"
+        );
+        let args = if bad { Args::Bad } else { Args::Fine };
+        self.check(Func::GetDirectionalDerivative, what, s, args, Next::Same);
+    }
+
     /// The optional functions this FMU does not provide: never fmi2OK.
     fn derivatives(&mut self) {
+        if self.rng.chance(0.5) {
+            return self.directional_derivative();
+        }
         let vrs = self.vrs(&[]);
         let n = vrs.len();
-        let (order, mut vals) = (vec![1i32; n], vec![0.0; n]);
+        let (order, vals) = (vec![1i32; n], vec![0.0; n]);
         let api = &self.api;
         let (f, s) = unsafe {
-            match self.rng.below(3) {
+            match self.rng.below(2) {
                 0 => (
-                    Func::GetDirectionalDerivative,
-                    (api.GetDirectionalDerivative)(
-                        self.c,
-                        vrs.as_ptr(),
-                        n,
-                        vrs.as_ptr(),
-                        n,
-                        vals.as_ptr(),
-                        vals.as_mut_ptr(),
-                    ),
-                ),
-                1 => (
                     Func::SetRealInputDerivatives,
                     (api.SetRealInputDerivatives)(
                         self.c,

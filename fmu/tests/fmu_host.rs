@@ -515,8 +515,25 @@ fn null_pointers_unknown_references_and_bad_values_are_errors_with_a_log_line() 
             reset_and_init();
         }
         assert_eq!(inst.get(&[input]), vec![0.0]);
-        // Directional and input/output derivatives are not offered.
+        // Directional derivatives: of outputs by inputs only.
         let mut d = [0.0];
+        let u_g = vr_of(&model, "cmg1.u_g");
+        assert_eq!(
+            (api.GetDirectionalDerivative)(
+                inst.c,
+                [u_g].as_ptr(),
+                1,
+                [input].as_ptr(),
+                1,
+                [2.0].as_ptr(),
+                d.as_mut_ptr()
+            ),
+            fmi2OK
+        );
+        // Torque drive: u_g is its command, so the derivative is exactly the
+        // direction (a central difference of a linear function, round-off
+        // ~1e-16 / 1e-3).
+        assert!((d[0] - 2.0).abs() < 1e-12, "{}", d[0]);
         assert_eq!(
             (api.GetDirectionalDerivative)(
                 inst.c,
@@ -529,10 +546,7 @@ fn null_pointers_unknown_references_and_bad_values_are_errors_with_a_log_line() 
             ),
             fmi2Error
         );
-        assert!(inst
-            .env
-            .messages()
-            .contains("providesDirectionalDerivative"));
+        assert!(inst.env.messages().contains("is not an input"));
         reset_and_init();
         let order = [1];
         assert_eq!(

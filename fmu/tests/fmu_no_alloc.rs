@@ -1,6 +1,7 @@
 //! Nothing is allocated in fmi2DoStep once initialized: a counting global
 //! allocator around `Instance::do_step` (the safe method behind the entry
-//! point), with outputs read after each step as an importer would.
+//! point), with outputs read after each step as an importer would, and the
+//! directional derivatives of every output by every input taken.
 
 use gyroflex_fmu::instance::{Instance, Logger};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -27,7 +28,7 @@ unsafe impl GlobalAlloc for Counting {
 static A: Counting = Counting;
 
 #[test]
-fn do_step_and_get_real_allocate_nothing_after_initialization() {
+fn do_step_get_real_and_derivatives_allocate_nothing_after_initialization() {
     let paths = gyroflex::examples::example_model_files();
     for path in paths {
         let model = gyroflex::model::Model::from_file(&path).unwrap();
@@ -43,6 +44,7 @@ fn do_step_and_get_real_allocate_nothing_after_initialization() {
         let inputs: Vec<u32> = inst.table.inputs().map(|(i, _)| i as u32).collect();
         let mut out = vec![0.0; vrs.len()];
         let vals = vec![0.001; inputs.len()];
+        let dv = vec![1.0; inputs.len()];
         let h = 0.01;
         // One step first: lazily sized buffers of the integrator settle.
         inst.do_step(0.0, h).unwrap();
@@ -52,8 +54,15 @@ fn do_step_and_get_real_allocate_nothing_after_initialization() {
             inst.set_real(&inputs, &vals).unwrap();
             inst.do_step(k as f64 * h, h).unwrap();
             inst.get_real(&vrs, &mut out).unwrap();
+            inst.directional_derivative(&vrs, &inputs, &dv, &mut out)
+                .unwrap();
         }
         let n = ALLOCS.load(Ordering::SeqCst) - before;
-        assert_eq!(n, 0, "{}: {n} allocations in 19 steps", path.display());
+        assert_eq!(
+            n,
+            0,
+            "{}: {n} allocations in 19 steps (with directional derivatives)",
+            path.display()
+        );
     }
 }

@@ -223,15 +223,42 @@ fn write_type_element(w: &mut W, spec: &ModelFile, inputs: &Inputs, v: &FmuVaria
     Ok(())
 }
 
-fn write_structure(w: &mut W, table: &FmuTable) -> XResult {
+/// `ModelStructure`. `Outputs`: each output with the inputs it depends on
+/// directly (`dependencies`, probed by [`super::feedthrough`]; an empty list
+/// for an output that is a function of the state only); without the
+/// attribute (may depend on every input) when the probe cannot run.
+/// `InitialUnknowns`: no `dependencies` (each may depend on every exact
+/// parameter and input, true of a multibody system).
+fn write_structure(w: &mut W, model: &Model, table: &FmuTable) -> XResult {
     let outputs: Vec<String> = table.outputs().map(|(i, _)| (i + 1).to_string()).collect();
+    let deps = super::feedthrough::output_dependencies(model, table);
+    // The indices (value reference + 1) and, one per dependency, its kind:
+    // "dependent", the general case of FMI 2.0 (a derivative that may
+    // change with the state).
+    let list = |k: usize| -> Option<(String, String)> {
+        let d = deps.as_ref()?.get(k)?;
+        let indices: Vec<String> = d.iter().map(|vr| (vr + 1).to_string()).collect();
+        Some((indices.join(" "), vec!["dependent"; d.len()].join(" ")))
+    };
     w.create_element("ModelStructure")
         .write_inner_content(|w| {
-            // No `dependencies` attribute: each output may depend on all inputs
-            // and states (Outputs) and on all exact parameters and inputs
-            // (InitialUnknowns), which is true of a multibody system.
-            for section in ["Outputs", "InitialUnknowns"] {
-                w.create_element(section).write_inner_content(|w| {
+            w.create_element("Outputs").write_inner_content(|w| {
+                for (k, i) in outputs.iter().enumerate() {
+                    let e = w
+                        .create_element("Unknown")
+                        .with_attribute(("index", i.as_str()));
+                    match list(k) {
+                        Some((d, kinds)) => e
+                            .with_attribute(("dependencies", d.as_str()))
+                            .with_attribute(("dependenciesKind", kinds.as_str()))
+                            .write_empty()?,
+                        None => e.write_empty()?,
+                    };
+                }
+                Ok::<(), quick_xml::Error>(())
+            })?;
+            w.create_element("InitialUnknowns")
+                .write_inner_content(|w| {
                     for i in &outputs {
                         w.create_element("Unknown")
                             .with_attribute(("index", i.as_str()))
@@ -239,7 +266,6 @@ fn write_structure(w: &mut W, table: &FmuTable) -> XResult {
                     }
                     Ok::<(), quick_xml::Error>(())
                 })?;
-            }
             Ok::<(), quick_xml::Error>(())
         })?;
     Ok(())
@@ -286,7 +312,7 @@ fn write_description(w: &mut W, model: &Model, table: &FmuTable) -> XResult {
                 .with_attribute(("canNotUseMemoryManagementFunctions", "true"))
                 .with_attribute(("canGetAndSetFMUstate", "true"))
                 .with_attribute(("canSerializeFMUstate", "true"))
-                .with_attribute(("providesDirectionalDerivative", "false"))
+                .with_attribute(("providesDirectionalDerivative", "true"))
                 .write_empty()?;
             write_units(w, table)?;
             write_types(w)?;
@@ -312,7 +338,7 @@ fn write_description(w: &mut W, model: &Model, table: &FmuTable) -> XResult {
             de.with_attribute(("stepSize", xml_double(spec.simulation.dt_out).as_str()))
                 .write_empty()?;
             write_variables(w, model, table)?;
-            write_structure(w, table)?;
+            write_structure(w, model, table)?;
             Ok::<(), quick_xml::Error>(())
         })?;
     Ok(())

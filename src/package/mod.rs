@@ -10,6 +10,7 @@
 pub mod archive;
 pub mod description;
 pub mod documentation;
+pub mod feedthrough;
 pub mod library;
 pub mod variable_list;
 

@@ -18,7 +18,7 @@ pub use drift::{Conserved, Drift, DriftMonitor, DRIFT_FAILURE, DRIFT_WARNING};
 pub use engine::{
     formulation_for, Engine, AUTO_RECURSIVE_MIN_BODIES, AUTO_RECURSIVE_MIN_FLEX_BODIES,
 };
-pub use outputs::Outputs;
+pub use outputs::{OutputDerivatives, Outputs, DERIVATIVE_STEP, TIME_DERIVATIVE_STEP};
 pub use snapshot::Snapshot;
 
 use crate::integrate::dopri5::{Dopri5, Tolerances};

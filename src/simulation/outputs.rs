@@ -2,7 +2,7 @@
 //! variable of the variable table (docs/fmu.md), read from the evaluated
 //! motion, quantities and state.
 
-use super::Simulation;
+use super::{SimError, Simulation};
 use crate::flex::body::FlexBody;
 use crate::model::Model;
 use crate::system::{Inputs, Motion, State, StateLayout, SystemQuantities};
@@ -138,4 +138,170 @@ fn flex(m: &Model, j: usize) -> &FlexBody {
         .flex
         .as_ref()
         .expect("modal variable of a rigid body")
+}
+
+/// Relative size of the input perturbations of
+/// [`Simulation::output_input_derivative`]: each input moves by at most this
+/// fraction of `max(1, |value|)`. At a fixed state the outputs are at most
+/// quadratic in the inputs (the motor torques are linear in the commands,
+/// the impulse (7.4) makes the speeds affine in a prescribed rate, and the
+/// energies and the required torques of (5.6)–(5.7) are quadratic in the
+/// speeds), for which a central difference is exact whatever the step: a
+/// large step only lowers the round-off, about `1e-16 · S / 1e-3` per unit
+/// of the input (`S` the size of what the output is computed from: the
+/// output itself, but the kinetic energy `system.T` for `system.W_motor`,
+/// whose impulsive work is a difference of kinetic energies). Within this
+/// fraction of a servo's torque limit the result is the mean of the two
+/// one-sided slopes.
+pub const DERIVATIVE_STEP: f64 = 1e-3;
+
+/// Relative size of the state and input perturbations of
+/// [`Simulation::output_time_derivative`] (along `ẋ`): the truncation
+/// `STEP²/6` and the round-off `1e-16/STEP` of the central difference
+/// balance near 1e-5, both about 1e-11 of the output's scale.
+pub const TIME_DERIVATIVE_STEP: f64 = 1e-5;
+
+/// Scratch of the output derivatives of a simulation (docs/fmu.md): made
+/// once per model, so that neither derivative allocates.
+#[derive(Debug, Clone)]
+pub struct OutputDerivatives {
+    x0: Vec<f64>,
+    inputs0: Inputs,
+    xdot: Vec<f64>,
+    minus: Vec<f64>,
+}
+
+impl OutputDerivatives {
+    /// Scratch for `sim`, for up to `max_outputs` outputs per evaluation
+    /// (more are done in chunks).
+    pub fn new(sim: &Simulation, max_outputs: usize) -> OutputDerivatives {
+        let n = sim.state.x.len();
+        OutputDerivatives {
+            x0: vec![0.0; n],
+            inputs0: sim.inputs.clone(),
+            xdot: vec![0.0; n],
+            minus: vec![0.0; max_outputs.max(1)],
+        }
+    }
+}
+
+/// The step `ε` along a direction `d` from `values`: the largest entry
+/// moves by `relative` of `max(1, |value|)`. `None` for a zero direction.
+fn step_along(relative: f64, values: impl Iterator<Item = (f64, f64)>) -> Option<f64> {
+    let scale = values.fold(0.0_f64, |m, (v, d)| m.max(d.abs() / v.abs().max(1.0)));
+    (scale > 0.0).then(|| relative / scale)
+}
+
+impl Simulation {
+    /// `Δy = (∂y/∂w) Δw`: the derivative of the outputs `unknowns` along the
+    /// direction `dw` of the inputs `knowns`, at the current state (after
+    /// pending input changes), by a central difference of relative step
+    /// [`DERIVATIVE_STEP`]. The simulation is left as it was (its outputs
+    /// are evaluated again on the next read). Allocation-free.
+    pub fn output_input_derivative(
+        &mut self,
+        unknowns: &[Var],
+        knowns: &[Var],
+        dw: &[f64],
+        dy: &mut [f64],
+        scratch: &mut OutputDerivatives,
+    ) -> Result<(), SimError> {
+        self.evaluate()?;
+        let w = knowns
+            .iter()
+            .map(|&v| read_input(&self.inputs, v).unwrap_or(0.0));
+        let Some(eps) = step_along(DERIVATIVE_STEP, w.zip(dw.iter().copied())) else {
+            dy.fill(0.0);
+            return Ok(());
+        };
+        self.central_difference(unknowns, knowns, dw, false, eps, dy, scratch)
+    }
+
+    /// `dy/dt` of the outputs `unknowns` at the current state, the inputs
+    /// `knowns` changing at the rates `dw` (the others held): the central
+    /// difference along `(ẋ, ẇ)` with the step [`TIME_DERIVATIVE_STEP`]
+    /// relative to the state and the inputs (about 1e-11 of the output's
+    /// scale). Allocation-free.
+    pub fn output_time_derivative(
+        &mut self,
+        unknowns: &[Var],
+        knowns: &[Var],
+        dw: &[f64],
+        dy: &mut [f64],
+        scratch: &mut OutputDerivatives,
+    ) -> Result<(), SimError> {
+        self.evaluate()?;
+        scratch.x0.copy_from_slice(&self.state.x);
+        let t = self.state.t;
+        self.derivative(&scratch.x0, &mut scratch.xdot)
+            .map_err(|error| SimError::Evaluation { t, error })?;
+        let w = knowns
+            .iter()
+            .map(|&v| read_input(&self.inputs, v).unwrap_or(0.0));
+        let states = scratch.x0.iter().copied().zip(scratch.xdot.iter().copied());
+        let pairs = w.zip(dw.iter().copied()).chain(states);
+        let Some(eps) = step_along(TIME_DERIVATIVE_STEP, pairs) else {
+            dy.fill(0.0);
+            return Ok(());
+        };
+        self.central_difference(unknowns, knowns, dw, true, eps, dy, scratch)
+    }
+
+    /// `(y(+ε) − y(−ε)) / 2ε` of `unknowns`, moving the inputs `knowns` by
+    /// `±ε dw` and, with `along_xdot`, the state by `±ε ẋ` (`scratch.xdot`),
+    /// in chunks of the scratch's length; the state and inputs are restored
+    /// after each evaluation.
+    #[allow(clippy::too_many_arguments)]
+    fn central_difference(
+        &mut self,
+        unknowns: &[Var],
+        knowns: &[Var],
+        dw: &[f64],
+        along_xdot: bool,
+        eps: f64,
+        dy: &mut [f64],
+        scratch: &mut OutputDerivatives,
+    ) -> Result<(), SimError> {
+        scratch.x0.copy_from_slice(&self.state.x);
+        scratch.inputs0.copy_from(&self.inputs);
+        let drift = self.quat_norm_drift;
+        let chunk = scratch.minus.len();
+        for (u, out) in unknowns.chunks(chunk).zip(dy.chunks_mut(chunk)) {
+            for sign in [1.0, -1.0] {
+                let s = sign * eps;
+                for (&v, &d) in knowns.iter().zip(dw) {
+                    let base = read_input(&scratch.inputs0, v).unwrap_or(0.0);
+                    crate::variables::write_input(&mut self.inputs, v, base + s * d);
+                }
+                if along_xdot {
+                    for ((x, x0), xd) in self.state.x.iter_mut().zip(&scratch.x0).zip(&scratch.xdot)
+                    {
+                        *x = x0 + s * xd;
+                    }
+                }
+                self.inputs_pending = true;
+                self.evaluated = false;
+                let result = self.evaluate().map(|o| {
+                    let target = if sign > 0.0 {
+                        &mut *out
+                    } else {
+                        &mut scratch.minus[..u.len()]
+                    };
+                    for (y, &var) in target.iter_mut().zip(u) {
+                        *y = o.read(var);
+                    }
+                });
+                self.state.x.copy_from_slice(&scratch.x0);
+                self.inputs.copy_from(&scratch.inputs0);
+                self.inputs_pending = false;
+                self.evaluated = false;
+                self.quat_norm_drift = drift;
+                result?;
+            }
+            for (y, m) in out.iter_mut().zip(&scratch.minus) {
+                *y = (*y - m) / (2.0 * eps);
+            }
+        }
+        Ok(())
+    }
 }
