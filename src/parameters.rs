@@ -460,6 +460,25 @@ impl ParamKey {
         }
     }
 
+    /// Whether the parameter is `tunable` (FMI 2.0): one the physics lets
+    /// change between communication steps without redefining the state —
+    /// a servo's bandwidths and torque limits, a mode's damping ratio, a
+    /// hinge's spring and damper constants. The others (masses, inertias,
+    /// geometry, initial values, the solver) are `fixed`.
+    pub fn tunable(self) -> bool {
+        use ParamKey::*;
+        matches!(
+            self,
+            GimbalBandwidth(_)
+                | WheelBandwidth(_)
+                | GimbalTorqueLimit(_)
+                | WheelTorqueLimit(_)
+                | FlexDampingRatio(..)
+                | JointStiffness(..)
+                | JointDamping(..)
+        )
+    }
+
     /// Whether `+inf` is a meaningful value (a torque limit of `inf` means
     /// no limit); every other parameter must be finite.
     pub fn accepts_infinity(self) -> bool {

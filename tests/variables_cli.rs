@@ -60,7 +60,10 @@ fn the_json_list_is_the_fmu_table_with_its_starts() {
                 FmuCausality::Independent => ("independent", "continuous"),
                 FmuCausality::Output => ("output", "continuous"),
                 FmuCausality::Input => ("input", "continuous"),
-                FmuCausality::Parameter => ("parameter", "fixed"),
+                FmuCausality::Parameter => match var.kind {
+                    FmuKind::Param(key) if key.tunable() => ("parameter", "tunable"),
+                    _ => ("parameter", "fixed"),
+                },
                 FmuCausality::Local => ("local", "constant"),
             };
             assert_eq!(row["causality"], causality, "{what}");

@@ -15,6 +15,7 @@ use gyroflex::simulation::{likely_cause, Snapshot, DRIFT_WARNING};
 use std::ffi::{CStr, CString};
 
 mod derivatives;
+mod tunable;
 use derivatives::DerivativeBuffers;
 
 /// A failed call: the status to return and the message to log.
@@ -678,6 +679,16 @@ impl Instance {
                 }
             }
         }
+        // Tunable parameters set between steps: the model is rebuilt with
+        // the state kept (undone if the values do not make a valid model).
+        let retune = self.state == State::StepComplete
+            && vrs.iter().any(|&vr| {
+                matches!(
+                    self.table.variables.get(vr as usize).map(|v| v.kind),
+                    Some(FmuKind::Param(_))
+                )
+            });
+        let before = retune.then(|| (self.spec.clone(), self.sim.inputs().clone()));
         for (&vr, &x) in vrs.iter().zip(values) {
             // Every reference is known and settable (checked above).
             match self.table.variables.get(vr as usize).map(|v| v.kind) {
@@ -691,7 +702,13 @@ impl Instance {
                 Some(FmuKind::Str(_)) | None => {}
             }
         }
-        Ok(())
+        match before {
+            Some((spec, inputs)) => self.retune(spec).inspect_err(|_| {
+                // A failed call changes nothing: the inputs it set go back.
+                *self.sim.inputs_mut() = inputs;
+            }),
+            None => Ok(()),
+        }
     }
 
     /// Whether parameter `p` (variable `i`, value reference `vr`) may be
@@ -706,9 +723,16 @@ impl Instance {
         x: f64,
     ) -> Res {
         let name = &self.table.variables[i].name;
-        if !matches!(self.state, State::Instantiated | State::InitializationMode) {
+        let before_init = matches!(self.state, State::Instantiated | State::InitializationMode);
+        let between_steps = self.state == State::StepComplete && p.tunable();
+        if !before_init && !between_steps {
+            let what = if p.tunable() {
+                "a tunable parameter: it can be set before fmi2ExitInitializationMode and between steps (stepComplete)"
+            } else {
+                "a fixed parameter: it can only be set before fmi2ExitInitializationMode"
+            };
             return Err(Fault::error(format!(
-                "{f}: {name} (value reference {vr}) is a fixed parameter: it can only be set before fmi2ExitInitializationMode"
+                "{f}: {name} (value reference {vr}) is {what}"
             )));
         }
         p.check_value(x)

@@ -885,7 +885,10 @@ impl Fuzz {
         let mut pool: Vec<u32> = self.vars.inputs.clone();
         pool.extend(self.vars.params.iter().map(|p| p.0));
         let vrs = self.vrs(&pool);
-        let fixed = !matches!(self.state, State::Instantiated | State::InitializationMode);
+        let before_init = matches!(self.state, State::Instantiated | State::InitializationMode);
+        // Tunable parameters may also be set in stepComplete (the model is
+        // rebuilt then: a value that makes no valid model is refused at once).
+        let between_steps = self.state == State::StepComplete;
         let mut bad = false;
         let mut vals = Vec::new();
         for &vr in &vrs {
@@ -895,7 +898,8 @@ impl Fuzz {
             let x = self.real_value(param.map_or(scale, |p| p.2));
             let ok_value = x.is_finite()
                 || (x == f64::INFINITY && param.is_some_and(|p| p.1.accepts_infinity()));
-            bad |= !(input || param.is_some()) || !ok_value || (param.is_some() && fixed);
+            let settable = param.is_some_and(|p| before_init || (between_steps && p.1.tunable()));
+            bad |= !(input || param.is_some()) || !ok_value || (param.is_some() && !settable);
             vals.push(x);
         }
         let no_values = !vrs.is_empty() && self.rng.chance(0.05);

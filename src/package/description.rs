@@ -173,7 +173,10 @@ fn write_variables(w: &mut W, model: &Model, table: &FmuTable) -> XResult {
                     FmuCausality::Independent => ("independent", "continuous", None),
                     FmuCausality::Output => ("output", "continuous", Some("calculated")),
                     FmuCausality::Input => ("input", "continuous", None),
-                    FmuCausality::Parameter => ("parameter", "fixed", Some("exact")),
+                    FmuCausality::Parameter => match v.kind {
+                        FmuKind::Param(k) if k.tunable() => ("parameter", "tunable", Some("exact")),
+                        _ => ("parameter", "fixed", Some("exact")),
+                    },
                     FmuCausality::Local => ("local", "constant", Some("exact")),
                 };
                 let mut el = w
