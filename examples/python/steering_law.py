@@ -264,10 +264,13 @@ def peak_gimbal_rate(traj):
     return float(max(r.max() for r in rates))
 
 
-def run(fmu_path, controller, t_end=60.0, h=0.02, start_values=None, record=()):
+def run(fmu_path, controller, t_end=60.0, h=0.02, start_values=None, record=(), extrapolate=False):
     """The closed loop of the protocol in fmpy; returns the trajectory (the
     controller's outputs, `record`'s names, the commands, "time",
-    "target.quat[1..4]" and "singularity_measure")."""
+    "target.quat[1..4]" and "singularity_measure"). With `extrapolate`, the
+    commands ramp across each step with the slope of their last change
+    (`fmi2SetRealInputDerivatives`, first-order extrapolation) instead of
+    being held."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -304,6 +307,9 @@ def run(fmu_path, controller, t_end=60.0, h=0.02, start_values=None, record=()):
             if k == steps:
                 break
             s.setReal(us, u)
+            if extrapolate and len(cmds) > 1:
+                slope = [(a - b) / h for a, b in zip(cmds[-1], cmds[-2])]
+                s.setRealInputDerivatives(us, [1] * len(us), slope)
             s.doStep(t, h)
         s.terminate()
     finally:
@@ -317,6 +323,28 @@ def run(fmu_path, controller, t_end=60.0, h=0.02, start_values=None, record=()):
     for i in range(4):
         traj[f"target.quat[{i + 1}]"] = np.full(len(times), controller.target[i])
     return traj
+
+
+def extrapolation_gain(fmu_path, t_end=10.0, h=0.02, h_ref=0.002, start_values=None):
+    """The accuracy gain of input extrapolation on the closed loop: the
+    largest deviation of the attitude (rad) and of the gimbal rates (rad/s)
+    from a reference loop at `h_ref`, at the communication step `h` with the
+    commands held and with them ramped (first-order extrapolation)."""
+    names = [f"{d}.gamma_dot" for d in DEVICES]
+    ref = run(fmu_path, make_controller(), t_end, h_ref, start_values, record=names)
+    every = int(round(h / h_ref))
+    rows = {}
+    for extrapolate in (False, True):
+        tr = run(fmu_path, make_controller(), t_end, h, start_values, record=names, extrapolate=extrapolate)
+        q_ref = np.stack([ref[f"bus.quat[{i}]"][::every] for i in range(1, 5)], axis=1)
+        err = []
+        for k in range(len(tr["time"])):
+            q = np.array([tr[f"bus.quat[{i}]"][k] for i in range(1, 5)])
+            qe = error_quaternion(q, q_ref[k])
+            err.append(2 * math.atan2(np.linalg.norm(qe[1:]), qe[0]))
+        rates = max(np.abs(tr[n] - ref[n][::every]).max() for n in names)
+        rows[extrapolate] = (max(err), rates)
+    return rows
 
 
 def main():

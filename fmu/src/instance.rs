@@ -694,6 +694,9 @@ impl Instance {
             match self.table.variables.get(vr as usize).map(|v| v.kind) {
                 Some(FmuKind::Var(var)) => {
                     self.sim.set_input(var, x);
+                    // Set anew, the input is held until a derivative is set.
+                    gyroflex::variables::write_input(&mut self.sim.ramp.slopes, var, 0.0);
+                    self.sim.ramp.refresh();
                 }
                 Some(FmuKind::Param(p)) => {
                     p.set(&mut self.spec, x);
@@ -986,6 +989,8 @@ impl Instance {
             ));
         }
         self.sim.restore(&s.snapshot);
+        // The input derivatives are not part of the FMU state: held again.
+        self.sim.ramp.clear();
         self.last_successful_time = s.last_successful_time;
         self.start_time = s.start_time;
         self.stop_time = s.stop_time;

@@ -800,22 +800,25 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *const fmi2Real,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *const fmi2Real,
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
     with(
         c,
         Func::SetRealInputDerivatives,
-        format_args!("fmi2SetRealInputDerivatives(nvr = {_nvr})"),
-        |_| {
-            unsupported(
-                Func::SetRealInputDerivatives,
-                "inputs are held constant over a step (canInterpolateInputs=\"false\")",
-            )
+        format_args!("fmi2SetRealInputDerivatives(nvr = {nvr})"),
+        |i| {
+            // SAFETY: (A): `vr`, `order` and `value` have `nvr` elements each.
+            let vrs = unsafe { slice(vr, nvr, "fmi2SetRealInputDerivatives: vr") }?;
+            // SAFETY: as above.
+            let orders = unsafe { slice(order, nvr, "fmi2SetRealInputDerivatives: order") }?;
+            // SAFETY: as above.
+            let values = unsafe { slice(value, nvr, "fmi2SetRealInputDerivatives: value") }?;
+            i.set_input_derivatives(vrs, orders, values)
         },
     )
 }
@@ -823,22 +826,25 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *mut fmi2Real,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *mut fmi2Real,
 ) -> fmi2Status {
     // SAFETY: (C) for `c`.
     let c = unsafe { Component::new(c) };
     with(
         c,
         Func::GetRealOutputDerivatives,
-        format_args!("fmi2GetRealOutputDerivatives(nvr = {_nvr})"),
-        |_| {
-            unsupported(
-                Func::GetRealOutputDerivatives,
-                "output derivatives are not provided (maxOutputDerivativeOrder=\"0\")",
-            )
+        format_args!("fmi2GetRealOutputDerivatives(nvr = {nvr})"),
+        |i| {
+            // SAFETY: (A): `vr`, `order` and `value` have `nvr` elements each.
+            let vrs = unsafe { slice(vr, nvr, "fmi2GetRealOutputDerivatives: vr") }?;
+            // SAFETY: as above.
+            let orders = unsafe { slice(order, nvr, "fmi2GetRealOutputDerivatives: order") }?;
+            // SAFETY: as above.
+            let values = unsafe { slice_mut(value, nvr, "fmi2GetRealOutputDerivatives: value") }?;
+            i.output_derivatives(vrs, orders, values)
         },
     )
 }
@@ -871,11 +877,6 @@ pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
         format_args!("fmi2CancelStep()"),
         |_| Ok(()),
     )
-}
-
-/// For the optional functions this FMU does not provide.
-fn unsupported(f: Func, why: &str) -> Res {
-    Err(Fault::error(format!("{}: {why}", f.name())))
 }
 
 fn status_unavailable(kind: fmi2StatusKind, what: &str) -> Res {

@@ -247,8 +247,8 @@ fn model_description_is_complete_and_legal_for_every_model() {
             ("canGetAndSetFMUstate", "true"),
             ("canSerializeFMUstate", "true"),
             ("providesDirectionalDerivative", "true"),
-            ("canInterpolateInputs", "false"),
-            ("maxOutputDerivativeOrder", "0"),
+            ("canInterpolateInputs", "true"),
+            ("maxOutputDerivativeOrder", "1"),
             ("canBeInstantiatedOnlyOncePerProcess", "false"),
         ] {
             assert_eq!(d.cosim[flag], v, "{p}: {flag}");

@@ -1334,34 +1334,59 @@ impl Fuzz {
         self.check(Func::GetDirectionalDerivative, what, s, args, Next::Same);
     }
 
-    /// The optional functions this FMU does not provide: never fmi2OK.
+    /// `fmi2SetRealInputDerivatives` and `fmi2GetRealOutputDerivatives`:
+    /// references drawn mostly from the inputs (resp. outputs), orders
+    /// mostly 1, values finite or not, now and then a NULL array. Fine only
+    /// with inputs (outputs), order 1, finite values and no NULL array of a
+    /// non-zero length (the fuzzed models have no prescribed gimbal, whose
+    /// rate cannot ramp).
     fn derivatives(&mut self) {
-        if self.rng.chance(0.5) {
+        if self.rng.chance(0.4) {
             return self.directional_derivative();
         }
-        let vrs = self.vrs(&[]);
+        let set = self.rng.chance(0.5);
+        let pool = if set {
+            self.vars.inputs.clone()
+        } else {
+            self.vars.outputs.clone()
+        };
+        let vrs = self.vrs(&pool);
         let n = vrs.len();
-        let (order, vals) = (vec![1i32; n], vec![0.0; n]);
+        let order: Vec<i32> = (0..n).map(|_| self.rng.pick(&[1, 1, 1, 1, 0, 2])).collect();
+        let vals: Vec<f64> = (0..n)
+            .map(|_| self.rng.pick(&[0.1, -2.0, 0.0, 1e3, f64::NAN]))
+            .collect();
+        let mut out = vec![0.0; n];
+        let null_array = n > 0 && self.rng.chance(0.05);
+        let bad = null_array
+            || vrs.iter().any(|v| !pool.contains(v))
+            || order.iter().any(|&o| o != 1)
+            || (set && vals.iter().any(|x| !x.is_finite()));
         let api = &self.api;
         let (f, s) = unsafe {
-            match self.rng.below(2) {
-                0 => (
-                    Func::SetRealInputDerivatives,
-                    (api.SetRealInputDerivatives)(
-                        self.c,
-                        vrs.as_ptr(),
-                        n,
-                        order.as_ptr(),
-                        vals.as_ptr(),
-                    ),
-                ),
-                _ => (
-                    Func::GetRealOutputDerivatives,
-                    (api.GetRealOutputDerivatives)(self.c, null(), n, null(), null_mut()),
-                ),
+            if set {
+                let p = if null_array { null() } else { vals.as_ptr() };
+                let st = (api.SetRealInputDerivatives)(self.c, vrs.as_ptr(), n, order.as_ptr(), p);
+                (Func::SetRealInputDerivatives, st)
+            } else {
+                let p = if null_array {
+                    null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                let st = (api.GetRealOutputDerivatives)(self.c, vrs.as_ptr(), n, order.as_ptr(), p);
+                (Func::GetRealOutputDerivatives, st)
             }
         };
-        self.check(f, format!("{}({n})", f.name()), s, Args::Bad, Next::Same);
+        if s == fmi2OK && out.iter().any(|x| !x.is_finite()) {
+            self.fail("fmi2GetRealOutputDerivatives returned OK with a non-finite value");
+        }
+        let what = format!(
+            "{}({vrs:?}, {order:?}, {vals:?}, null {null_array})",
+            f.name()
+        );
+        let args = if bad { Args::Bad } else { Args::Fine };
+        self.check(f, what, s, args, Next::Same);
     }
 
     fn debug_logging(&mut self) {

@@ -548,18 +548,34 @@ fn null_pointers_unknown_references_and_bad_values_are_errors_with_a_log_line() 
         );
         assert!(inst.env.messages().contains("is not an input"));
         reset_and_init();
+        // Input derivatives: order 1 of an input; output derivatives: order
+        // 1 of an output.
         let order = [1];
         assert_eq!(
             (api.SetRealInputDerivatives)(inst.c, [input].as_ptr(), 1, order.as_ptr(), d.as_ptr()),
+            fmi2OK
+        );
+        assert_eq!(
+            (api.SetRealInputDerivatives)(inst.c, [input].as_ptr(), 1, [2].as_ptr(), d.as_ptr()),
             fmi2Error
         );
-        assert!(inst.env.messages().contains("canInterpolateInputs"));
+        assert!(inst.env.messages().contains("expected order 1"));
         reset_and_init();
         assert_eq!(
             (api.GetRealOutputDerivatives)(inst.c, vr.as_ptr(), 1, order.as_ptr(), d.as_mut_ptr()),
+            fmi2OK
+        );
+        assert_eq!(
+            (api.GetRealOutputDerivatives)(
+                inst.c,
+                [input].as_ptr(),
+                1,
+                order.as_ptr(),
+                d.as_mut_ptr()
+            ),
             fmi2Error
         );
-        assert!(inst.env.messages().contains("maxOutputDerivativeOrder"));
+        assert!(inst.env.messages().contains("is not an output"));
         reset_and_init();
         // Unknown log category.
         let cat = CString::new("noSuchCategory").unwrap();

@@ -11,6 +11,7 @@ mod diagnose;
 mod drift;
 mod engine;
 mod outputs;
+mod ramp;
 mod snapshot;
 
 pub use diagnose::{fastest_rate, likely_cause};
@@ -19,6 +20,7 @@ pub use engine::{
     formulation_for, Engine, AUTO_RECURSIVE_MIN_BODIES, AUTO_RECURSIVE_MIN_FLEX_BODIES,
 };
 pub use outputs::{OutputDerivatives, Outputs, DERIVATIVE_STEP, TIME_DERIVATIVE_STEP};
+pub use ramp::InputRamp;
 pub use snapshot::Snapshot;
 
 use crate::integrate::dopri5::{Dopri5, Tolerances};
@@ -106,14 +108,22 @@ struct Dynamics<'a> {
     model: &'a Model,
     engine: &'a mut Engine,
     inputs: &'a Inputs,
+    /// Inputs ramping across the step from `t0` (docs/fmu.md), or `None`.
+    ramp: Option<(&'a mut InputRamp, f64)>,
     quat_offsets: &'a [usize],
     norm_drift: &'a mut f64,
 }
 
 impl OdeSystem for Dynamics<'_> {
     type Error = DynamicsError;
-    fn derivative(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), DynamicsError> {
-        derivative(self.engine, self.model, self.inputs, x, dx)
+    fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), DynamicsError> {
+        match &mut self.ramp {
+            Some((ramp, t0)) => {
+                let w = ramp.at(self.inputs, t - *t0);
+                derivative(self.engine, self.model, w, x, dx)
+            }
+            None => derivative(self.engine, self.model, self.inputs, x, dx),
+        }
     }
     fn project(&mut self, x: &mut [f64]) -> bool {
         // Renormalise each hinge quaternion; record the largest norm error.
@@ -173,6 +183,8 @@ pub struct Simulation {
     /// Jumps of the prescribed gimbal rates (scratch of `inputs_changed`).
     gimbal_jump: Vec<f64>,
     drift: DriftMonitor,
+    /// Input slopes across a step (zero unless set).
+    pub ramp: InputRamp,
 }
 
 fn zero_quantities() -> SystemQuantities {
@@ -215,8 +227,10 @@ impl Simulation {
             .iter()
             .filter_map(|b| b.joint.quat_offset().map(|o| b.q_offset + o))
             .collect();
+        let inputs = Inputs::new(&model);
         Simulation {
-            inputs: Inputs::new(&model),
+            ramp: InputRamp::new(&inputs),
+            inputs,
             integrator: Integrator::new(&model, n),
             motion: Motion::new(&model),
             gimbal_jump: vec![0.0; model.devices.len()],
@@ -397,10 +411,12 @@ impl Simulation {
         }
         self.evaluated = false;
         self.rollback.copy_from_slice(&self.state.x);
+        let ramp_active = self.ramp.active;
         let mut sys = Dynamics {
             model: &self.model,
             engine: &mut self.engine,
             inputs: &self.inputs,
+            ramp: ramp_active.then_some((&mut self.ramp, t0)),
             quat_offsets: &self.quat_offsets,
             norm_drift: &mut self.quat_norm_drift,
         };
@@ -428,6 +444,11 @@ impl Simulation {
         match result {
             Ok(()) => {
                 self.state.t = t_end;
+                if ramp_active {
+                    // The inputs are the ramp's end values (the ramp goes on).
+                    self.ramp.advance(&mut self.inputs, t_end - t0);
+                    self.integrator.invalidate();
+                }
                 Ok(())
             }
             Err(e) => {
@@ -520,6 +541,7 @@ impl Simulation {
     pub fn reset(&mut self) {
         self.state = State::initial(&self.model);
         self.inputs = Inputs::new(&self.model);
+        self.ramp.clear();
         self.integrator = Integrator::new(&self.model, self.state.x.len());
         self.quat_norm_drift = 0.0;
         self.inputs_pending = false;

@@ -114,3 +114,14 @@ def test_the_controller_follows_the_protocol(servo_fmu):
     assert sl.pointing_error(traj, target=target)[-1] < 1e-4
     assert sl.pointing_error(traj)[-1] == sl.pointing_error(traj, target=target)[-1]
     assert sl.pointing_error(traj)[0] == pytest.approx(math.radians(10.0), rel=1e-9)
+
+
+def test_input_extrapolation_makes_the_20_ms_loop_more_accurate(servo_fmu):
+    # Deviation over 10 s from the same loop at a 2 ms step, with the
+    # commands held over each 20 ms step and with them ramped by their last
+    # slope (fmi2SetRealInputDerivatives). Measured: attitude 5.0e-3 rad held,
+    # 5.6e-4 rad ramped; gimbal rates 2.9e-3 and 8.5e-4 rad/s.
+    rows = sl.extrapolation_gain(servo_fmu, t_end=10.0, h=STEP, h_ref=0.002)
+    (att_held, rate_held), (att_ramp, rate_ramp) = rows[False], rows[True]
+    assert att_ramp < 0.5 * att_held, rows
+    assert rate_ramp < 0.5 * rate_held, rows

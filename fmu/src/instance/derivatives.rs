@@ -119,3 +119,132 @@ impl Instance {
         Ok(())
     }
 }
+
+impl Instance {
+    /// `fmi2SetRealInputDerivatives`: first derivatives of inputs, with
+    /// which they ramp across the following steps (`w(t) = w + ẇ (t − t₀)`,
+    /// until `fmi2SetReal` sets the input again, which holds it). A
+    /// prescribed gimbal rate cannot ramp (its jumps are impulses, and a
+    /// ramp would be a prescribed gimbal acceleration the engine does not
+    /// take): refused.
+    pub fn set_input_derivatives(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        orders: &[i32],
+        values: &[f64],
+    ) -> Res {
+        const G: &str = "fmi2SetRealInputDerivatives";
+        for ((&vr, &order), &x) in vrs.iter().zip(orders).zip(values) {
+            let i = self.variable(vr)?;
+            let v = &self.table.variables[i];
+            let var = match (v.causality, v.kind) {
+                (FmuCausality::Input, FmuKind::Var(var)) => var,
+                _ => {
+                    return Err(Fault::error(format!(
+                        "{G}: {} (value reference {vr}) is not an input",
+                        v.name
+                    )))
+                }
+            };
+            if order != 1 {
+                return Err(Fault::error(format!(
+                    "{G}: {}: expected order 1 (inputs ramp linearly across a step), found {order}",
+                    v.name
+                )));
+            }
+            if !x.is_finite() {
+                return Err(Fault::error(format!(
+                    "{G}: {}: expected a finite derivative, found {x}",
+                    v.name
+                )));
+            }
+            if let Var::GimbalRateCmd(d) = var {
+                if self.sim.model.devices[d].gimbal == gyroflex::model::Channel::Prescribed {
+                    return Err(Fault::error(format!(
+                        "{G}: {}: a prescribed gimbal rate cannot ramp (it is held; its changes are impulses)",
+                        v.name
+                    )));
+                }
+            }
+        }
+        for (&vr, &x) in vrs.iter().zip(values) {
+            if let Some(FmuKind::Var(var)) = self.table.variables.get(vr as usize).map(|v| v.kind) {
+                gyroflex::variables::write_input(&mut self.sim.ramp.slopes, var, x);
+            }
+        }
+        self.sim.ramp.refresh();
+        Ok(())
+    }
+
+    /// `fmi2GetRealOutputDerivatives` (order 1): `dy/dt` of outputs at the
+    /// current state, the inputs ramping with their derivatives
+    /// ([`Simulation::output_time_derivative`], a central difference along
+    /// the state derivative, about 1e-11 of the output's scale).
+    ///
+    /// [`Simulation::output_time_derivative`]: gyroflex::simulation::Simulation::output_time_derivative
+    pub fn output_derivatives(
+        &mut self,
+        vrs: &[fmi2ValueReference],
+        orders: &[i32],
+        values: &mut [f64],
+    ) -> Res {
+        const G: &str = "fmi2GetRealOutputDerivatives";
+        if let Some(&o) = orders.iter().find(|&&o| o != 1) {
+            return Err(Fault::error(format!(
+                "{G}: expected order 1 (maxOutputDerivativeOrder=\"1\"), found {o}"
+            )));
+        }
+        let mut b = self
+            .derivatives
+            .take()
+            .ok_or_else(|| Fault::error(format!("{G}: no buffers (internal error)")))?;
+        let r = self.output_derivatives_with(&mut b, vrs, values);
+        self.derivatives = Some(b);
+        r
+    }
+
+    fn output_derivatives_with(
+        &mut self,
+        b: &mut DerivativeBuffers,
+        vrs: &[fmi2ValueReference],
+        values: &mut [f64],
+    ) -> Res {
+        b.knowns.clear();
+        b.dw.clear();
+        for (_, v) in self.table.inputs() {
+            if let FmuKind::Var(var) = v.kind {
+                let slope =
+                    gyroflex::variables::read_input(&self.sim.ramp.slopes, var).unwrap_or(0.0);
+                if slope != 0.0 {
+                    b.knowns.push(var);
+                    b.dw.push(slope);
+                }
+            }
+        }
+        let chunk = b.unknowns.capacity().max(1);
+        for (u, out) in vrs.chunks(chunk).zip(values.chunks_mut(chunk)) {
+            b.unknowns.clear();
+            for &vr in u {
+                let i = self.variable(vr)?;
+                let v = &self.table.variables[i];
+                match (v.causality, v.kind) {
+                    (FmuCausality::Output, FmuKind::Var(var)) => b.unknowns.push(var),
+                    _ => {
+                        return Err(Fault::error(format!(
+                        "fmi2GetRealOutputDerivatives: {} (value reference {vr}) is not an output",
+                        v.name
+                    )))
+                    }
+                }
+            }
+            self.sim
+                .output_time_derivative(&b.unknowns, &b.knowns, &b.dw, out, &mut b.scratch)
+                .map_err(|e| {
+                    Fault::error(format!(
+                        "fmi2GetRealOutputDerivatives: cannot evaluate: {e}"
+                    ))
+                })?;
+        }
+        Ok(())
+    }
+}
