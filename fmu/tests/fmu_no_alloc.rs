@@ -1,6 +1,7 @@
 //! Nothing is allocated in fmi2DoStep once initialized: a counting global
 //! allocator around `Instance::do_step` (the safe method behind the entry
-//! point), with outputs read after each step as an importer would, and the
+//! point), with outputs read after each step as an importer would, the
+//! inputs ramping (input derivatives), and the output derivatives and the
 //! directional derivatives of every output by every input taken.
 
 use gyroflex_fmu::instance::{Instance, Logger};
@@ -45,6 +46,15 @@ fn do_step_get_real_and_derivatives_allocate_nothing_after_initialization() {
         let mut out = vec![0.0; vrs.len()];
         let vals = vec![0.001; inputs.len()];
         let dv = vec![1.0; inputs.len()];
+        let orders = vec![1; inputs.len()];
+        let out_orders = vec![1; vrs.len()];
+        // Ramps on every input but a prescribed gimbal rate (refused).
+        let ramped: Vec<u32> = inputs
+            .iter()
+            .copied()
+            .filter(|&vr| inst.set_input_derivatives(&[vr], &[1], &[1e-3]).is_ok())
+            .collect();
+        let slopes = vec![1e-3; ramped.len()];
         let h = 0.01;
         // One step first: lazily sized buffers of the integrator settle.
         inst.do_step(0.0, h).unwrap();
@@ -56,12 +66,16 @@ fn do_step_get_real_and_derivatives_allocate_nothing_after_initialization() {
             inst.get_real(&vrs, &mut out).unwrap();
             inst.directional_derivative(&vrs, &inputs, &dv, &mut out)
                 .unwrap();
+            inst.set_input_derivatives(&ramped, &orders[..ramped.len()], &slopes)
+                .unwrap();
+            inst.output_derivatives(&vrs, &out_orders, &mut out)
+                .unwrap();
         }
         let n = ALLOCS.load(Ordering::SeqCst) - before;
         assert_eq!(
             n,
             0,
-            "{}: {n} allocations in 19 steps (with directional derivatives)",
+            "{}: {n} allocations in 19 steps (with input ramps, output and directional derivatives)",
             path.display()
         );
     }
