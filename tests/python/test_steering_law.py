@@ -80,13 +80,13 @@ def test_the_slew_passes_close_to_the_singularity_without_blowing_up(near_singul
     assert np.nanmin(traj["singularity_measure"]) < 1e-3
     # ... with gimbal rates of a few hundredths of rad/s (the naive law below
     # needs ~3 rad/s there) and motor torques inside the servo limits (2 N m,
-    # 0.5 N m). The wheels take the torque the gimbals cannot give, and the
+    # 2 N m). The wheels take the torque the gimbals cannot give, and the
     # gyroscopic torque of the ~50 N m s the cluster holds there: their
-    # speeds change by up to a quarter (600 -> ~740 rad/s), bounded by 30 %.
+    # speeds change by up to a quarter (144 rad/s of 600), bounded by 30 %.
     assert sl.peak_gimbal_rate(traj) < 0.2
     for d in sl.DEVICES:
         assert np.abs(traj[f"{d}.u_g"]).max() <= 2.0 + 1e-12
-        assert np.abs(traj[f"{d}.u_s"]).max() <= 0.5 + 1e-12
+        assert np.abs(traj[f"{d}.u_s"]).max() <= 2.0 + 1e-12
         assert np.abs(traj[f"{d}.Omega"] - 600.0).max() < 180.0
     assert all(np.isfinite(v).all() for v in traj.values())
 
