@@ -60,7 +60,10 @@ fn the_json_list_is_the_fmu_table_with_its_starts() {
                 FmuCausality::Independent => ("independent", "continuous"),
                 FmuCausality::Output => ("output", "continuous"),
                 FmuCausality::Input => ("input", "continuous"),
-                FmuCausality::Parameter => ("parameter", "fixed"),
+                FmuCausality::Parameter => match var.kind {
+                    FmuKind::Param(key) if key.tunable() => ("parameter", "tunable"),
+                    _ => ("parameter", "fixed"),
+                },
                 FmuCausality::Local => ("local", "constant"),
             };
             assert_eq!(row["causality"], causality, "{what}");
@@ -138,7 +141,7 @@ fn the_documentation_has_starts_capabilities_drive_modes_and_the_tree() {
     assert!(h.contains("<th>start</th>"), "start column");
     assert!(h.contains("<h2>Capabilities</h2>"));
     assert!(h.contains("<td><code>canGetAndSetFMUstate</code></td><td>true</td>"));
-    assert!(h.contains("<td><code>providesDirectionalDerivative</code></td><td>false</td>"));
+    assert!(h.contains("<td><code>providesDirectionalDerivative</code></td><td>true</td>"));
     assert!(h.contains("<h2>Drive modes</h2>"));
     let d = &m.devices[0];
     assert!(

@@ -14,6 +14,10 @@ use gyroflex::simulation::Simulation;
 use gyroflex::simulation::{likely_cause, Snapshot, DRIFT_WARNING};
 use std::ffi::{CStr, CString};
 
+mod derivatives;
+mod tunable;
+use derivatives::DerivativeBuffers;
+
 /// A failed call: the status to return and the message to log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fault {
@@ -308,6 +312,9 @@ pub struct Instance {
     last_successful_time: f64,
     /// String values by value reference, kept until the instance is freed.
     strings: Vec<Option<CString>>,
+    /// Buffers of the output derivatives, made with the simulation (taken
+    /// out while a derivative call runs).
+    derivatives: Option<DerivativeBuffers>,
 }
 
 impl Instance {
@@ -382,7 +389,9 @@ impl Instance {
             })
             .collect();
         let start_time = model.simulation.t_start;
+        let derivatives = Some(DerivativeBuffers::new(&sim, table.variables.len()));
         Ok(Instance {
+            derivatives,
             name: CString::new(name.replace('\0', "")).unwrap_or_default(),
             logger,
             logging_on,
@@ -525,6 +534,10 @@ impl Instance {
         })?;
         let inputs = self.sim.inputs().clone();
         self.sim = Simulation::try_new(model).map_err(Fault::error)?;
+        self.derivatives = Some(DerivativeBuffers::new(
+            &self.sim,
+            self.table.variables.len(),
+        ));
         // New initial state: prescribed rates take their commands again
         // (the inputs are pending).
         *self.sim.inputs_mut() = inputs;
@@ -666,11 +679,24 @@ impl Instance {
                 }
             }
         }
+        // Tunable parameters set between steps: the model is rebuilt with
+        // the state kept (undone if the values do not make a valid model).
+        let retune = self.state == State::StepComplete
+            && vrs.iter().any(|&vr| {
+                matches!(
+                    self.table.variables.get(vr as usize).map(|v| v.kind),
+                    Some(FmuKind::Param(_))
+                )
+            });
+        let before = retune.then(|| (self.spec.clone(), self.sim.inputs().clone()));
         for (&vr, &x) in vrs.iter().zip(values) {
             // Every reference is known and settable (checked above).
             match self.table.variables.get(vr as usize).map(|v| v.kind) {
                 Some(FmuKind::Var(var)) => {
                     self.sim.set_input(var, x);
+                    // Set anew, the input is held until a derivative is set.
+                    gyroflex::variables::write_input(&mut self.sim.ramp.slopes, var, 0.0);
+                    self.sim.ramp.refresh();
                 }
                 Some(FmuKind::Param(p)) => {
                     p.set(&mut self.spec, x);
@@ -679,7 +705,13 @@ impl Instance {
                 Some(FmuKind::Str(_)) | None => {}
             }
         }
-        Ok(())
+        match before {
+            Some((spec, inputs)) => self.retune(spec).inspect_err(|_| {
+                // A failed call changes nothing: the inputs it set go back.
+                *self.sim.inputs_mut() = inputs;
+            }),
+            None => Ok(()),
+        }
     }
 
     /// Whether parameter `p` (variable `i`, value reference `vr`) may be
@@ -694,9 +726,16 @@ impl Instance {
         x: f64,
     ) -> Res {
         let name = &self.table.variables[i].name;
-        if !matches!(self.state, State::Instantiated | State::InitializationMode) {
+        let before_init = matches!(self.state, State::Instantiated | State::InitializationMode);
+        let between_steps = self.state == State::StepComplete && p.tunable();
+        if !before_init && !between_steps {
+            let what = if p.tunable() {
+                "a tunable parameter: it can be set before fmi2ExitInitializationMode and between steps (stepComplete)"
+            } else {
+                "a fixed parameter: it can only be set before fmi2ExitInitializationMode"
+            };
             return Err(Fault::error(format!(
-                "{f}: {name} (value reference {vr}) is a fixed parameter: it can only be set before fmi2ExitInitializationMode"
+                "{f}: {name} (value reference {vr}) is {what}"
             )));
         }
         p.check_value(x)
@@ -950,6 +989,8 @@ impl Instance {
             ));
         }
         self.sim.restore(&s.snapshot);
+        // The input derivatives are not part of the FMU state: held again.
+        self.sim.ramp.clear();
         self.last_successful_time = s.last_successful_time;
         self.start_time = s.start_time;
         self.stop_time = s.stop_time;

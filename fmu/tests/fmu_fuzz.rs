@@ -892,7 +892,10 @@ impl Fuzz {
         let mut pool: Vec<u32> = self.vars.inputs.clone();
         pool.extend(self.vars.params.iter().map(|p| p.0));
         let vrs = self.vrs(&pool);
-        let fixed = !matches!(self.state, State::Instantiated | State::InitializationMode);
+        let before_init = matches!(self.state, State::Instantiated | State::InitializationMode);
+        // Tunable parameters may also be set in stepComplete (the model is
+        // rebuilt then: a value that makes no valid model is refused at once).
+        let between_steps = self.state == State::StepComplete;
         let mut bad = false;
         let mut vals = Vec::new();
         for &vr in &vrs {
@@ -902,7 +905,8 @@ impl Fuzz {
             let x = self.real_value(param.map_or(scale, |p| p.2));
             let ok_value = x.is_finite()
                 || (x == f64::INFINITY && param.is_some_and(|p| p.1.accepts_infinity()));
-            bad |= !(input || param.is_some()) || !ok_value || (param.is_some() && fixed);
+            let settable = param.is_some_and(|p| before_init || (between_steps && p.1.tunable()));
+            bad |= !(input || param.is_some()) || !ok_value || (param.is_some() && !settable);
             vals.push(x);
         }
         let no_values = !vrs.is_empty() && self.rng.chance(0.05);
@@ -1292,43 +1296,107 @@ impl Fuzz {
         );
     }
 
-    /// The optional functions this FMU does not provide: never fmi2OK.
+    /// `fmi2GetDirectionalDerivative`: unknowns drawn mostly from the
+    /// outputs, knowns from the inputs, directions finite or not, and now
+    /// and then a NULL array. Fine only with outputs, inputs, finite
+    /// directions and no NULL array of a non-zero length.
+    fn directional_derivative(&mut self) {
+        let outputs = self.vars.outputs.clone();
+        let inputs = self.vars.inputs.clone();
+        let unknowns = self.vrs(&outputs);
+        let knowns = self.vrs(&inputs);
+        let dv: Vec<f64> = knowns
+            .iter()
+            .map(|_| {
+                self.rng
+                    .pick(&[1.0, -0.5, 1e-3, 0.0, 1e6, f64::NAN, f64::INFINITY])
+            })
+            .collect();
+        let mut out = vec![0.0; unknowns.len()];
+        let null_out = self.rng.chance(0.05) && !unknowns.is_empty();
+        let bad = null_out
+            || unknowns.iter().any(|v| !outputs.contains(v))
+            || knowns.iter().any(|v| !inputs.contains(v))
+            || dv.iter().any(|x| !x.is_finite());
+        let out_ptr = if null_out {
+            null_mut()
+        } else {
+            out.as_mut_ptr()
+        };
+        let s = unsafe {
+            (self.api.GetDirectionalDerivative)(
+                self.c,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                dv.as_ptr(),
+                out_ptr,
+            )
+        };
+        if s == fmi2OK && out.iter().any(|x| !x.is_finite()) {
+            self.fail("fmi2GetDirectionalDerivative returned OK with a non-finite derivative");
+        }
+        let what = format!(
+            "fmi2GetDirectionalDerivative({unknowns:?}, {knowns:?}, {dv:?}, null out {null_out})"
+        );
+        let args = if bad { Args::Bad } else { Args::Fine };
+        self.check(Func::GetDirectionalDerivative, what, s, args, Next::Same);
+    }
+
+    /// `fmi2SetRealInputDerivatives` and `fmi2GetRealOutputDerivatives`:
+    /// references drawn mostly from the inputs (resp. outputs), orders
+    /// mostly 1, values finite or not, now and then a NULL array. Fine only
+    /// with inputs (outputs), order 1, finite values and no NULL array of a
+    /// non-zero length (the fuzzed models have no prescribed gimbal, whose
+    /// rate cannot ramp).
     fn derivatives(&mut self) {
-        let vrs = self.vrs(&[]);
+        if self.rng.chance(0.4) {
+            return self.directional_derivative();
+        }
+        let set = self.rng.chance(0.5);
+        let pool = if set {
+            self.vars.inputs.clone()
+        } else {
+            self.vars.outputs.clone()
+        };
+        let vrs = self.vrs(&pool);
         let n = vrs.len();
-        let (order, mut vals) = (vec![1i32; n], vec![0.0; n]);
+        let order: Vec<i32> = (0..n).map(|_| self.rng.pick(&[1, 1, 1, 1, 0, 2])).collect();
+        let vals: Vec<f64> = (0..n)
+            .map(|_| self.rng.pick(&[0.1, -2.0, 0.0, 1e3, f64::NAN]))
+            .collect();
+        let mut out = vec![0.0; n];
+        let null_array = n > 0 && self.rng.chance(0.05);
+        let bad = null_array
+            || vrs.iter().any(|v| !pool.contains(v))
+            || order.iter().any(|&o| o != 1)
+            || (set && vals.iter().any(|x| !x.is_finite()));
         let api = &self.api;
         let (f, s) = unsafe {
-            match self.rng.below(3) {
-                0 => (
-                    Func::GetDirectionalDerivative,
-                    (api.GetDirectionalDerivative)(
-                        self.c,
-                        vrs.as_ptr(),
-                        n,
-                        vrs.as_ptr(),
-                        n,
-                        vals.as_ptr(),
-                        vals.as_mut_ptr(),
-                    ),
-                ),
-                1 => (
-                    Func::SetRealInputDerivatives,
-                    (api.SetRealInputDerivatives)(
-                        self.c,
-                        vrs.as_ptr(),
-                        n,
-                        order.as_ptr(),
-                        vals.as_ptr(),
-                    ),
-                ),
-                _ => (
-                    Func::GetRealOutputDerivatives,
-                    (api.GetRealOutputDerivatives)(self.c, null(), n, null(), null_mut()),
-                ),
+            if set {
+                let p = if null_array { null() } else { vals.as_ptr() };
+                let st = (api.SetRealInputDerivatives)(self.c, vrs.as_ptr(), n, order.as_ptr(), p);
+                (Func::SetRealInputDerivatives, st)
+            } else {
+                let p = if null_array {
+                    null_mut()
+                } else {
+                    out.as_mut_ptr()
+                };
+                let st = (api.GetRealOutputDerivatives)(self.c, vrs.as_ptr(), n, order.as_ptr(), p);
+                (Func::GetRealOutputDerivatives, st)
             }
         };
-        self.check(f, format!("{}({n})", f.name()), s, Args::Bad, Next::Same);
+        if s == fmi2OK && out.iter().any(|x| !x.is_finite()) {
+            self.fail("fmi2GetRealOutputDerivatives returned OK with a non-finite value");
+        }
+        let what = format!(
+            "{}({vrs:?}, {order:?}, {vals:?}, null {null_array})",
+            f.name()
+        );
+        let args = if bad { Args::Bad } else { Args::Fine };
+        self.check(f, what, s, args, Next::Same);
     }
 
     fn debug_logging(&mut self) {

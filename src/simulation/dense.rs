@@ -24,6 +24,9 @@ impl Simulation {
             model: &self.model,
             engine: &mut self.engine,
             inputs: &self.inputs,
+            // The dense path (the CLI's rows) holds the inputs; input ramps
+            // are the FMU's, through `advance_to`.
+            ramp: None,
             quat_offsets: &self.quat_offsets,
             norm_drift: &mut self.quat_norm_drift,
         };
@@ -97,6 +100,9 @@ impl Simulation {
             model: &self.model,
             engine: &mut self.engine,
             inputs: &self.inputs,
+            // The dense path (the CLI's rows) holds the inputs; input ramps
+            // are the FMU's, through `advance_to`.
+            ramp: None,
             quat_offsets: &self.quat_offsets,
             norm_drift: &mut self.quat_norm_drift,
         };
