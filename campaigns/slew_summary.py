@@ -1,8 +1,8 @@
 """The slew campaign's distributions for the README and docs/campaigns.md:
 a Markdown table of every metric (with its two most influential parameters)
-and docs/campaign_slew.svg (settling time, peak gimbal rate).
+and campaign_slew.svg in the folder named (settling time, peak gimbal rate).
 
-    python campaigns/slew_summary.py out/slew docs
+    python campaigns/slew_summary.py out/slew out   (docs/campaign_slew.svg is that figure)
 """
 
 import sys, pathlib

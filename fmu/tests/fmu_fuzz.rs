@@ -946,7 +946,8 @@ impl Fuzz {
             // A value that is not an item of that variable's Enumeration.
             let items_of = |vr: u32| {
                 let k = self.vars.enums.iter().position(|&e| e == vr);
-                k.map(|k| self.vars.enum_items[k].clone()).unwrap_or_default()
+                k.map(|k| self.vars.enum_items[k].clone())
+                    .unwrap_or_default()
             };
             let no_item = vrs
                 .iter()
