@@ -376,9 +376,9 @@ def test_two_runs_of_the_slew_campaign_settle(tmp_path):
     spec = campaign.load(SLEW, runs=2)
     d = campaign.run_campaign(spec, tmp_path / "out", serial=True, stream=quiet()).to_pydict()
     assert set(d["status"]) == {"ok"}, d["error"]
-    # the 1000-run campaign's range (docs/campaigns.md): 38.3-39.4 s, 29-31.5 mrad/s; 2 s and 10 % margins
-    assert all(36 < t < 42 for t in d["metric.settling_time"]), d["metric.settling_time"]
-    assert all(0.027 < r < 0.034 for r in d["metric.peak_gimbal_rate"]), d["metric.peak_gimbal_rate"]
+    # the 1000-run campaign's range (docs/campaigns.md): 32.98-33.22 s, 16.8-17.6 mrad/s; 2 s and 10 % margins
+    assert all(31 < t < 35.2 for t in d["metric.settling_time"]), d["metric.settling_time"]
+    assert all(0.0151 < r < 0.0194 for r in d["metric.peak_gimbal_rate"]), d["metric.peak_gimbal_rate"]
     assert all(e < 1e-3 for e in d["metric.final_pointing_error"])
 
 
