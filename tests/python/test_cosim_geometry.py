@@ -7,9 +7,6 @@ Environment: GYROFLEX_BIN and GYROFLEX_FMU_DIR as for test_fmu_fmpy.py.
 """
 
 import math
-import os
-import pathlib
-import subprocess
 
 import numpy as np
 import pytest
@@ -17,19 +14,11 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
-MODEL = ROOT / "models" / "bus_4vscmg_servo.toml"
 
 
 @pytest.fixture(scope="module")
-def servo_fmu(tmp_path_factory):
-    d = os.environ.get("GYROFLEX_FMU_DIR")
-    if d:
-        return pathlib.Path(d) / "bus_4vscmg_servo.fmu"
-    b = pathlib.Path(os.environ.get("GYROFLEX_BIN", ROOT / "target" / "release" / "gyroflex"))
-    out = tmp_path_factory.mktemp("fmus") / "bus_4vscmg_servo.fmu"
-    subprocess.run([b, "build", MODEL, "-o", out], check=True)
-    return out
+def servo_fmu(packaged_fmu):
+    return packaged_fmu("bus_4vscmg_servo")
 
 
 @pytest.fixture(scope="module")

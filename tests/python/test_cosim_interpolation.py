@@ -27,13 +27,8 @@ def gyroflex_bin():
 
 
 @pytest.fixture(scope="module")
-def fmu(tmp_path_factory):
-    d = os.environ.get("GYROFLEX_FMU_DIR")
-    if d:
-        return pathlib.Path(d) / "bus_4vscmg.fmu"
-    out = tmp_path_factory.mktemp("interp") / "bus_4vscmg.fmu"
-    subprocess.run([gyroflex_bin(), "build", MODEL, "-o", out], check=True)
-    return out
+def fmu(packaged_fmu):
+    return packaged_fmu("bus_4vscmg")
 
 
 def slave(fmu, name="i"):

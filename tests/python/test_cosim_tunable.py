@@ -6,10 +6,7 @@ simulation continues from the same state with the new constants.
 Environment: GYROFLEX_BIN and GYROFLEX_FMU_DIR as for test_fmu_fmpy.py.
 """
 
-import os
-import pathlib
 import re
-import subprocess
 
 import numpy as np
 import pytest
@@ -17,22 +14,14 @@ from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
 MODELS = ["bus_4vscmg", "bus_4vscmg_servo", "bus_4vscmg_flex_arrays", "space_structure_control"]
 TUNABLE = re.compile(r"\.servo\.(gimbal|wheel)_(bandwidth|torque_limit)$"
                      r"|\.flex\.damping_ratio\[\d+\]$|\.joint\.(stiffness|damping)\[\d+\]$")
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    given = os.environ.get("GYROFLEX_FMU_DIR")
-    if given:
-        return {m: pathlib.Path(given) / f"{m}.fmu" for m in MODELS}
-    b = pathlib.Path(os.environ.get("GYROFLEX_BIN", ROOT / "target" / "release" / "gyroflex"))
-    out = tmp_path_factory.mktemp("tunable_fmus")
-    for m in MODELS:
-        subprocess.run([b, "build", ROOT / "models" / f"{m}.toml", "-o", out / f"{m}.fmu"], check=True)
-    return {m: out / f"{m}.fmu" for m in MODELS}
+def fmus(packaged_fmu):
+    return {m: packaged_fmu(m) for m in MODELS}
 
 
 class Plant:

@@ -6,9 +6,7 @@ Environment: GYROFLEX_BIN and GYROFLEX_FMU_DIR as for test_fmu_fmpy.py.
 """
 
 import math
-import os
 import pathlib
-import subprocess
 import sys
 
 import numpy as np
@@ -18,7 +16,6 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "examples" / "python"))
 import steering_law as sl  # noqa: E402
 
-MODEL = ROOT / "models" / "bus_4vscmg_servo.toml"
 STEP = 0.02
 T_END = 60.0
 NEAR_SINGULAR = {f"{d}.gamma0": g for d, g in zip(sl.DEVICES, sl.NEAR_SINGULAR_GAMMA0)}
@@ -26,14 +23,8 @@ RECORD = [f"{d}.{x}" for d in sl.DEVICES for x in ("gamma", "gamma_dot", "u_g", 
 
 
 @pytest.fixture(scope="module")
-def servo_fmu(tmp_path_factory):
-    d = os.environ.get("GYROFLEX_FMU_DIR")
-    if d:
-        return pathlib.Path(d) / "bus_4vscmg_servo.fmu"
-    b = pathlib.Path(os.environ.get("GYROFLEX_BIN", ROOT / "target" / "release" / "gyroflex"))
-    out = tmp_path_factory.mktemp("fmus") / "bus_4vscmg_servo.fmu"
-    subprocess.run([b, "build", MODEL, "-o", out], check=True)
-    return out
+def servo_fmu(packaged_fmu):
+    return packaged_fmu("bus_4vscmg_servo")
 
 
 @pytest.fixture(scope="module")
