@@ -395,3 +395,127 @@ fn cli_writes_the_state_space_model() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A gyrostat: an axisymmetric body (I₁ = I₂ = 30, I₃ = 50 kg m²) with a
+/// reaction wheel on its symmetry axis, on a spherical or free hinge,
+/// spinning at ω₃ with the wheel at Ω₀ relative to the body, at an
+/// arbitrary attitude.
+fn gyrostat(hinge: &str) -> String {
+    format!(
+        r#"
+name = "gyrostat"
+[[body]]
+name = "bus"
+parent = "ground"
+mass = 100.0
+inertia = [30.0, 30.0, 50.0]
+[body.joint]
+type = "{hinge}"
+[[vscmg]]
+name = "rw"
+body = "bus"
+kind = "reaction_wheel"
+gimbal_axis = [1.0, 0.0, 0.0]
+spin_axis = [0.0, 0.0, 1.0]
+I_Ws = 0.8
+Omega0 = 150.0
+"#
+    )
+}
+
+/// The chart's rate (12.2) about a moving reference is the time derivative
+/// of the attitude error `exp(δθ(s)) = q₀⁻¹ ⊗ q(s) ⊗ exp(−ω₀ s)` (the error
+/// about `q_ref(s) = q₀ ⊗ exp(ω₀ s)`, in the operating body frame), and it
+/// vanishes at the operating point itself.
+#[test]
+fn rotation_chart_rate_follows_the_moving_reference() {
+    let model = build(&spec_from_str(&gyrostat("spherical")));
+    let l = StateLayout::of(&model);
+    let q0 = quat_exp(&Vector3::new(0.4, -1.1, 0.7));
+    let omega0 = Vector3::new(0.3, -0.5, 1.7);
+    let mut x0 = State::initial(&model).x;
+    x0[..4].copy_from_slice(&q0);
+    x0[l.u()].copy_from_slice(omega0.as_slice());
+    let chart = TangentChart::new(&model, &x0);
+    let mut xd0 = vec![0.0; l.len()];
+    xd0[..4].copy_from_slice(&gyroflex::math::rotation::quat_derivative(&q0, &omega0));
+    let mut f0 = vec![0.0; chart.n];
+    chart.tangent_rate(&x0, &xd0, &mut f0);
+    assert!(f0[..3].iter().all(|v| v.abs() < 1e-15), "{f0:?}");
+    for th in [Vector3::new(0.3, 0.2, -0.5), Vector3::new(-2.0, 0.5, 1.0)] {
+        let mut delta = vec![0.0; chart.n];
+        delta[..3].copy_from_slice(th.as_slice());
+        let mut x = x0.clone();
+        chart.retract(&delta, &mut x);
+        let q = [x[0], x[1], x[2], x[3]];
+        let omega = Vector3::new(0.7, -0.2, 1.3);
+        let qd = gyroflex::math::rotation::quat_derivative(&q, &omega);
+        let mut xd = vec![0.0; l.len()];
+        xd[..4].copy_from_slice(&qd);
+        let mut f = vec![0.0; chart.n];
+        chart.tangent_rate(&x, &xd, &mut f);
+        let error = |s: f64| {
+            let qs = [
+                q[0] + s * qd[0],
+                q[1] + s * qd[1],
+                q[2] + s * qd[2],
+                q[3] + s * qd[3],
+            ];
+            let n = qs.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let qs = qs.map(|v| v / n);
+            let back = quat_exp(&(-s * omega0));
+            quat_to_rotation_vector(&quat_mul(&quat_mul(&quat_conj(&q0), &qs), &back))
+        };
+        let tau = 1e-6;
+        let fd = (error(tau) - error(-tau)) / (2.0 * tau);
+        let got = Vector3::new(f[0], f[1], f[2]);
+        // O(τ²) truncation and ε/τ round-off: ~1e-10.
+        assert!((fd - got).norm() < 1e-8, "θ = {th:?}: {fd:?} vs {got:?}");
+    }
+}
+
+/// Issue #13 item 3: about a steadily spinning gyrostat the attitude chart
+/// adds no eigenvalues. Euler's equations `I ω̇ + ω × (I ω + h ŝ) = 0` with
+/// the wheel's absolute axial momentum `h = I_Ws (ω₃ + Ω₀)` give one
+/// nutation pair `±iλ`, `λ = |(I₃ − I₁) ω₃ + h| / I₁` (I₃ the body's axial
+/// inertia without the wheel's); every other eigenvalue (attitude, axial
+/// spin, wheel, position) is zero. The body-frame chart about a fixed
+/// reference would add `±i|ω|/2`, i.e. 0.5 rad/s here, far above the bound.
+#[test]
+fn spinning_gyrostat_linearizes_to_its_nutation_pair_only() {
+    for hinge in ["spherical", "free"] {
+        let model = build(&spec_from_str(&gyrostat(hinge)));
+        let l = StateLayout::of(&model);
+        let mut st = State::initial(&model);
+        let q = if hinge == "free" { 3 } else { 0 };
+        let w = l.nq + if hinge == "free" { 3 } else { 0 };
+        st.x[q..q + 4].copy_from_slice(&quat_exp(&Vector3::new(0.9, -0.4, 2.1)));
+        let w3 = 1.0;
+        st.x[w + 2] = w3;
+        let ss = linearize(&model, &st).unwrap();
+        let (i1, i3, iws, om0) = (30.0, 50.0, 0.8, 150.0);
+        let lambda = ((i3 - i1) * w3 + iws * (w3 + om0)).abs() / i1;
+        let eig = ss.a.clone().complex_eigenvalues();
+        let mut oscillatory: Vec<f64> = eig
+            .iter()
+            .map(|e| e.im)
+            .filter(|v| v.abs() > 1e-6)
+            .collect();
+        oscillatory.sort_by(f64::total_cmp);
+        assert_eq!(oscillatory.len(), 2, "{hinge}: {eig:?}");
+        // The linearization's error estimate is ~1e-12 relative; the
+        // eigenvalue of a simple pair inherits it.
+        for v in &oscillatory {
+            assert!(
+                (v.abs() - lambda).abs() < 1e-8 * lambda,
+                "{hinge}: {v} vs {lambda}"
+            );
+        }
+        // The rest are zero: the bound is the finite-difference error of
+        // A's entries (~1e-12 of ‖A‖ ≈ λ), amplified at most to its square
+        // root by the nilpotent (defective) zero blocks.
+        for e in eig.iter().filter(|e| e.im.abs() <= 1e-6) {
+            assert!(e.norm() < 1e-5 * lambda, "{hinge}: {e}");
+        }
+    }
+}

@@ -9,16 +9,22 @@
 //!
 //! **Minimal rotation parameterization.** The state `x` holds a unit
 //! quaternion per spherical or free hinge; `δx` replaces each by the
-//! rotation vector `δθ` of a right (body-frame) perturbation,
+//! rotation vector `δθ` of the attitude error about the reference motion
+//! `q_ref(t) = q₀ ⊗ exp(ω₀ (t − t₀))` (the hinge turning steadily at its
+//! operating angular velocity `ω₀`), expressed in the operating point's
+//! body frame; at `t₀`
 //!
 //! `q = q₀ ⊗ exp(δθ)`,  `exp(θ) = [cos(|θ|/2), sin(|θ|/2) θ/|θ|]`    (12.1)
 //!
-//! whose rate follows from the hinge's body-frame angular velocity `ω` by the
-//! inverse right Jacobian of SO(3),
+//! and its rate follows from the hinge's body-frame angular velocity `ω` by
+//! the inverse right Jacobian of SO(3),
 //!
-//! `δθ̇ = J_r⁻¹(δθ) ω,  J_r⁻¹(θ) = 1 + ½ θ̃ + (1/|θ|² − (1 + cos|θ|)/(2|θ| sin|θ|)) θ̃²`  (12.2)
+//! `δθ̇ = J_r⁻¹(δθ) (ω − ω₀),  J_r⁻¹(θ) = 1 + ½ θ̃ + (1/|θ|² − (1 + cos|θ|)/(2|θ| sin|θ|)) θ̃²`  (12.2)
 //!
-//! with `ω = 2 vec(q⁻¹ ⊗ q̇)`. Every other state keeps its coordinate.
+//! with `ω = 2 vec(q⁻¹ ⊗ q̇)`. Subtracting the reference's rate removes the
+//! chart's own `−½ ω̃₀` block, whose eigenvalues `±i|ω₀|/2` are not
+//! dynamics; at rest (`ω₀ = 0`) (12.2) is the plain body-frame chart. Every
+//! other state keeps its coordinate.
 //!
 //! **Prescribed gimbals.** A prescribed gimbal rate is an input that acts
 //! through an impulse when it changes (eq. (7.4)): `x⁺ = x + E Δw`. The
@@ -107,8 +113,10 @@ impl StateSpace {
 enum Chart {
     /// `x[at] = x0[at] + δ[t]`.
     Linear { at: usize, t: usize },
-    /// `x[at..at+4] = x0 ⊗ exp(δ[t..t+3])`, eq. (12.1).
-    Rotation { at: usize, t: usize },
+    /// `x[at..at+4] = x0 ⊗ exp(δ[t..t+3])`, eq. (12.1); the hinge's
+    /// body-frame angular velocity is `x[w..w+3]`, its operating value
+    /// `ω₀ = x0[w..w+3]` the reference rate of eq. (12.2).
+    Rotation { at: usize, t: usize, w: usize },
 }
 
 /// The map between full states and tangent states around `x0`.
@@ -151,12 +159,15 @@ pub fn full_state_labels(model: &Model) -> Vec<String> {
 impl TangentChart {
     pub fn new(model: &Model, x0: &[f64]) -> TangentChart {
         let full = full_state_labels(model);
-        // Offsets of the quaternions in x.
+        // Offsets of the quaternions and of their angular velocities in x
+        // (the spherical hinge's speeds are ω, the free hinge's [v | ω]).
+        let nq = StateLayout::of(model).nq;
         let mut quat_at = Vec::new();
         for b in &model.bodies {
+            let u = nq + b.u_offset;
             match b.joint.kind {
-                JointKind::Spherical => quat_at.push((b.q_offset, b.name.clone())),
-                JointKind::Free => quat_at.push((b.q_offset + 3, b.name.clone())),
+                JointKind::Spherical => quat_at.push((b.q_offset, u, b.name.clone())),
+                JointKind::Free => quat_at.push((b.q_offset + 3, u + 3, b.name.clone())),
                 _ => {}
             }
         }
@@ -164,10 +175,11 @@ impl TangentChart {
         let mut labels = Vec::new();
         let mut i = 0;
         while i < x0.len() {
-            if let Some((_, name)) = quat_at.iter().find(|(at, _)| *at == i) {
+            if let Some((_, w, name)) = quat_at.iter().find(|(at, _, _)| *at == i) {
                 blocks.push(Chart::Rotation {
                     at: i,
                     t: labels.len(),
+                    w: *w,
                 });
                 for k in 0..3 {
                     labels.push(format!("{name}.joint.theta[{}]", k + 1));
@@ -195,7 +207,7 @@ impl TangentChart {
         for b in &self.blocks {
             match *b {
                 Chart::Linear { at, t } => x[at] = self.x0[at] + delta[t],
-                Chart::Rotation { at, t } => {
+                Chart::Rotation { at, t, .. } => {
                     let q0 = quat_at(&self.x0, at);
                     let q = quat_mul(&q0, &quat_exp(&vec3(delta, t)));
                     x[at..at + 4].copy_from_slice(&q);
@@ -209,7 +221,7 @@ impl TangentChart {
         for b in &self.blocks {
             match *b {
                 Chart::Linear { at, t } => delta[t] = x[at] - self.x0[at],
-                Chart::Rotation { at, t } => {
+                Chart::Rotation { at, t, .. } => {
                     let rel = quat_mul(&quat_conj(&quat_at(&self.x0, at)), &quat_at(x, at));
                     let th = quat_to_rotation_vector(&rel);
                     delta[t..t + 3].copy_from_slice(th.as_slice());
@@ -218,20 +230,21 @@ impl TangentChart {
         }
     }
 
-    /// Tangent rate `δ̇` at `x` from the full rate `ẋ`, eq. (12.2).
+    /// Tangent rate `δ̇` at `x` from the full rate `ẋ`, eq. (12.2): zero
+    /// for the rotations at `x0` itself (the reference moves with `x0`).
     pub fn tangent_rate(&self, x: &[f64], xdot: &[f64], delta_dot: &mut [f64]) {
         for b in &self.blocks {
             match *b {
                 Chart::Linear { at, t } => delta_dot[t] = xdot[at],
-                Chart::Rotation { at, t } => {
+                Chart::Rotation { at, t, w } => {
                     let q = quat_at(x, at);
                     let qd = quat_at(xdot, at);
-                    let w = quat_mul(&quat_conj(&q), &qd);
+                    let p = quat_mul(&quat_conj(&q), &qd);
                     let n2 = q.iter().map(|v| v * v).sum::<f64>();
-                    let omega = Vector3::new(w[1], w[2], w[3]) * (2.0 / n2);
+                    let omega = Vector3::new(p[1], p[2], p[3]) * (2.0 / n2);
                     let rel = quat_mul(&quat_conj(&quat_at(&self.x0, at)), &q);
                     let th = quat_to_rotation_vector(&rel);
-                    let r = inverse_right_jacobian(&th) * omega;
+                    let r = inverse_right_jacobian(&th) * (omega - vec3(&self.x0, w));
                     delta_dot[t..t + 3].copy_from_slice(r.as_slice());
                 }
             }
