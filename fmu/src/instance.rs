@@ -93,17 +93,21 @@ pub struct Saved {
     pub guid: String,
     pub machine: State,
     pub params: Vec<f64>,
+    /// Which inputs the host has set (by variable index), see
+    /// [`Instance::apply_parameters`].
+    pub inputs_set: Vec<bool>,
     pub snapshot: Snapshot,
     pub last_successful_time: f64,
     pub start_time: f64,
     pub stop_time: Option<f64>,
 }
 
-const SAVED_MAGIC: &[u8; 8] = b"GYFXFMU2";
+const SAVED_MAGIC: &[u8; 8] = b"GYFXFMU3";
 
 impl Saved {
     /// Bytes: magic, GUID length and text, machine state, flags, times,
-    /// parameter count and values, snapshot length and bytes.
+    /// parameter count and values, input count and set flags, snapshot
+    /// length and bytes.
     pub fn to_bytes(&self) -> Vec<u8> {
         let snap = self.snapshot.to_bytes();
         let mut o = Vec::with_capacity(64 + self.guid.len() + 8 * self.params.len() + snap.len());
@@ -123,6 +127,8 @@ impl Saved {
         for p in &self.params {
             o.extend_from_slice(&p.to_le_bytes());
         }
+        o.extend_from_slice(&(self.inputs_set.len() as u64).to_le_bytes());
+        o.extend(self.inputs_set.iter().map(|&f| f as u8));
         o.extend_from_slice(&(snap.len() as u64).to_le_bytes());
         o.extend_from_slice(&snap);
         o
@@ -166,6 +172,19 @@ impl Saved {
             return Err("bad parameter count".into());
         }
         let params = (0..np).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
+        let ni = usize::try_from(r.u64()?).unwrap_or(usize::MAX);
+        if ni > b.len() {
+            return Err("bad input count".into());
+        }
+        let inputs_set = r
+            .take(ni)?
+            .iter()
+            .map(|&f| match f {
+                0 => Ok(false),
+                1 => Ok(true),
+                f => Err(format!("bad input flag {f}")),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
         let ns = usize::try_from(r.u64()?).map_err(|_| "bad snapshot length")?;
         let snapshot = Snapshot::from_bytes(r.take(ns)?, model)?;
         if r.at != b.len() {
@@ -178,6 +197,7 @@ impl Saved {
             guid,
             machine,
             params,
+            inputs_set,
             snapshot,
             last_successful_time,
             start_time,
@@ -305,6 +325,10 @@ pub struct Instance {
     /// The specification with the parameters set so far.
     spec: ModelFile,
     params_dirty: bool,
+    /// Which inputs (by variable index) the host has set since
+    /// instantiation or reset: the others follow their start values when
+    /// parameters change before initialization ends.
+    inputs_set: Vec<bool>,
     pub table: FmuTable,
     pub sim: Simulation,
     start_time: f64,
@@ -400,6 +424,7 @@ impl Instance {
             guid,
             spec: model.spec.clone(),
             params_dirty: false,
+            inputs_set: vec![false; table.variables.len()],
             start_time,
             stop_time: None,
             last_successful_time: start_time,
@@ -539,8 +564,18 @@ impl Instance {
             self.table.variables.len(),
         ));
         // New initial state: prescribed rates take their commands again
-        // (the inputs are pending).
-        *self.sim.inputs_mut() = inputs;
+        // (the inputs are pending). An input the host has not set follows
+        // the new parameters' start (a servo's wheel-speed command is the
+        // new `Omega0`); one it set keeps its value.
+        let mut kept = self.sim.inputs().clone();
+        for (i, v) in self.table.inputs() {
+            if let (FmuKind::Var(var), true) = (v.kind, self.inputs_set[i]) {
+                if let Some(now) = gyroflex::variables::read_input(&inputs, var) {
+                    gyroflex::variables::write_input(&mut kept, var, now);
+                }
+            }
+        }
+        *self.sim.inputs_mut() = kept;
         self.sim.state_mut().t = self.start_time;
         self.params_dirty = false;
         Ok(())
@@ -570,6 +605,7 @@ impl Instance {
             .map_err(|e| Fault::error(format!("fmi2Reset: {e}")))?;
         self.spec = self.base_model.spec.clone();
         self.params_dirty = false;
+        self.inputs_set.fill(false);
         self.start_time = self.base_model.simulation.t_start;
         self.stop_time = None;
         self.last_successful_time = self.start_time;
@@ -694,6 +730,7 @@ impl Instance {
             match self.table.variables.get(vr as usize).map(|v| v.kind) {
                 Some(FmuKind::Var(var)) => {
                     self.sim.set_input(var, x);
+                    self.inputs_set[vr as usize] = true;
                     // Set anew, the input is held until a derivative is set.
                     gyroflex::variables::write_input(&mut self.sim.ramp.slopes, var, 0.0);
                     self.sim.ramp.refresh();
@@ -933,6 +970,7 @@ impl Instance {
             guid: self.guid.clone(),
             machine: self.state,
             params: self.param_values(),
+            inputs_set: self.inputs_set.clone(),
             snapshot: self.sim.snapshot(),
             last_successful_time: self.last_successful_time,
             start_time: self.start_time,
@@ -989,6 +1027,9 @@ impl Instance {
             ));
         }
         self.sim.restore(&s.snapshot);
+        if s.inputs_set.len() == self.inputs_set.len() {
+            self.inputs_set.copy_from_slice(&s.inputs_set);
+        }
         // The input derivatives are not part of the FMU state: held again.
         self.sim.ramp.clear();
         self.last_successful_time = s.last_successful_time;

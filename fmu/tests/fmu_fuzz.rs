@@ -1176,7 +1176,7 @@ impl Fuzz {
             let n = self.rng.pick(&[0, 1, 8, 64, 1000]);
             let mut b: Vec<u8> = (0..n).map(|_| self.rng.next() as u8).collect();
             if n >= 8 && self.rng.chance(0.5) {
-                b[..8].copy_from_slice(b"GYFXFMU2");
+                b[..8].copy_from_slice(b"GYFXFMU3");
             }
             return (b, Some(false), None);
         }

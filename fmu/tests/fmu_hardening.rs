@@ -99,20 +99,25 @@ struct Layout {
     stop_flag: usize,
     times: usize,
     params: usize,
+    input_flags: usize,
     snapshot_t: usize,
     nx: usize,
 }
 
 fn layout(model: &Model, guid: &str) -> Layout {
     let machine = 16 + guid.len();
-    let np = gyroflex::parameters::FmuTable::new(model).params().count();
+    let table = gyroflex::parameters::FmuTable::new(model);
+    let np = table.params().count();
     let params = machine + 2 + 24 + 8;
-    let snapshot = params + 8 * np + 8;
+    // The input-set flags: a count, then one byte per variable.
+    let input_flags = params + 8 * np + 8;
+    let snapshot = input_flags + table.variables.len() + 8;
     Layout {
         machine,
         stop_flag: machine + 1,
         times: machine + 2,
         params,
+        input_flags,
         snapshot_t: snapshot + 24,
         nx: gyroflex::simulation::Simulation::new(model.clone())
             .state()
@@ -184,6 +189,11 @@ fn a_deserialized_state_is_validated() {
         ),
         ("machine = 3", byte_at(l.machine, 3), "bad machine state"),
         ("stop flag = 2", byte_at(l.stop_flag, 2), "stop-time flag"),
+        (
+            "input flag = 2",
+            byte_at(l.input_flags, 2),
+            "bad input flag 2",
+        ),
         (
             "last successful time NaN",
             f64_at(l.times, f64::NAN),

@@ -5,6 +5,7 @@ mod common;
 use common::*;
 use gyroflex::cli::simulate::{run, RunOptions};
 use gyroflex::model::Model;
+use gyroflex::simulation::Simulation;
 use gyroflex_fmu::fmi2::*;
 use std::ffi::{CStr, CString};
 use std::ptr::{null, null_mut};
@@ -287,6 +288,72 @@ fn parameters_set_before_initialization_take_effect_and_match_the_cli() {
     assert_eq!(inst.get(&vrs), values.to_vec());
     let rows = run_rows(&inst, &model, model.simulation.t_end);
     assert_eq!(bits(&rows), bits(&expected));
+}
+
+/// A servo's wheel-speed command left at its start follows a changed
+/// `Omega0` (Inputs::new: commands equal the initial rates, so a servo
+/// holds its initial motion), as in the CLI on the edited model; a command
+/// the host set keeps its value. Before this, the FMU servoed the wheel
+/// back to the model file's `Omega0`.
+#[test]
+fn an_unset_servo_command_follows_a_changed_initial_speed() {
+    let p = models()
+        .into_iter()
+        .find(|p| p.ends_with("bus_4vscmg_servo.toml"))
+        .unwrap();
+    let model = shortened(&p, T_END);
+    let u = package(&model);
+    let api = u.load();
+    let inst = Inst::new(&api, &u, "servo-omega0");
+    let names = ["cmg1.Omega0", "cmg2.Omega0"];
+    let values = [560.0, 640.0];
+    let vrs: Vec<u32> = names.iter().map(|n| vr_of(&model, n)).collect();
+    let cmd2 = vr_of(&model, "cmg2.Omega_cmd");
+    let edited = with_parameters(&model, &names, &values);
+    let mut inputs = gyroflex::system::Inputs::new(&edited);
+    inputs.omega_cmd[1] = 600.0;
+    let expected = {
+        let mut sim = Simulation::new(edited.clone());
+        *sim.inputs_mut() = inputs;
+        let omega: Vec<u32> = (1..=4)
+            .map(|k| vr_of(&model, &format!("cmg{k}.Omega")))
+            .collect();
+        let table = gyroflex::variables::VariableTable::new(&edited);
+        let vars: Vec<_> = (1..=4)
+            .map(|k| table.variables[table.find(&format!("cmg{k}.Omega")).unwrap()].var)
+            .collect();
+        sim.advance_to(model.simulation.t_end).unwrap();
+        let out = sim.evaluate().unwrap();
+        (
+            omega,
+            vars.iter().map(|&v| out.read(v)).collect::<Vec<f64>>(),
+        )
+    };
+    unsafe {
+        assert_eq!((api.SetupExperiment)(inst.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+        assert_eq!((api.EnterInitializationMode)(inst.c), fmi2OK);
+        assert_eq!(inst.set(&vrs, &values), fmi2OK);
+        // The host holds cmg2 at the file's speed: its command stays 600.
+        assert_eq!(inst.set(&[cmd2], &[600.0]), fmi2OK);
+        assert_eq!((api.ExitInitializationMode)(inst.c), fmi2OK);
+    }
+    let cmd1 = vr_of(&model, "cmg1.Omega_cmd");
+    assert_eq!(inst.get(&[cmd1, cmd2]), vec![560.0, 600.0]);
+    let t_end = model.simulation.t_end;
+    assert_eq!(inst.step(0.0, t_end), fmi2OK, "{}", inst.env.messages());
+    let got = inst.get(&expected.0);
+    // One communication step over the run, as the engine's advance_to:
+    // the same integration, so equal to round-off of the step split.
+    for (g, w) in got.iter().zip(&expected.1) {
+        assert!(
+            (g - w).abs() < 1e-9 * w.abs(),
+            "{got:?} vs {:?}",
+            expected.1
+        );
+    }
+    // cmg1 spins at its new speed, cmg2 is servoed toward 600 from 640.
+    assert!((got[0] - 560.0).abs() < 1.0, "{got:?}");
+    assert!(got[1] < 640.0 - 1e-3, "{got:?}");
 }
 
 /// Flexible-body parameters through the FMU: a beam's stiffness (the modes
