@@ -4,7 +4,7 @@
 use clap::{Parser, Subcommand};
 use gyroflex::cli::{
     build, check, invariants, linearize, load_model, load_runnable_model, matrices, modes, plot,
-    simulate, variables,
+    simulate, ssp, variables,
 };
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -55,6 +55,30 @@ enum Command {
         output: Option<PathBuf>,
         /// The libgyroflex_fmu.so to bundle (default: the one next to this
         /// executable, built with cargo if absent).
+        #[arg(long)]
+        library: Option<PathBuf>,
+    },
+    /// Package a model's FMU and a controller FMU as an SSP 1.0 closed loop
+    /// (.ssp: SystemStructure.ssd, resources/plant.fmu,
+    /// resources/controller.fmu; docs/control.md).
+    Ssp {
+        model: Option<PathBuf>,
+        /// The controller FMU (e.g. `python -m gyroflex.controller_fmu build`).
+        #[arg(long)]
+        controller: PathBuf,
+        /// The .ssp to write.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// `auto` (controller inputs from the plant outputs of the same
+        /// names, controller outputs to the plant inputs of the same names)
+        /// or a file of `element.variable -> element.variable` lines.
+        #[arg(long, default_value = "auto")]
+        connect: String,
+        /// The DefaultExperiment's stop time [s] (default: the model's
+        /// simulation.t_end).
+        #[arg(long)]
+        stop_time: Option<f64>,
+        /// The libgyroflex_fmu.so to bundle (as for `build`).
         #[arg(long)]
         library: Option<PathBuf>,
     },
@@ -191,6 +215,29 @@ fn run(cli: Cli) -> Result<(), String> {
                 "{}",
                 build::run(&m, &file, output.as_deref(), library.as_deref())?
             );
+            Ok(())
+        }
+        Command::Ssp {
+            model,
+            controller,
+            output,
+            connect,
+            stop_time,
+            library,
+        } => {
+            let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
+            let file = model.as_deref().map_or_else(
+                || gyroflex::examples::BUILTIN_NAME.to_string(),
+                |p| p.display().to_string(),
+            );
+            let args = ssp::SspArgs {
+                controller: &controller,
+                out: &output,
+                connect: Some(connect.as_str()),
+                stop_time,
+                library: library.as_deref(),
+            };
+            eprintln!("{}", ssp::run(&m, &file, &args)?);
             Ok(())
         }
         Command::Matrices {

@@ -11,6 +11,7 @@ pub mod modes_files;
 pub mod plot;
 pub mod progress;
 pub mod simulate;
+pub mod ssp;
 pub mod variables;
 
 use crate::model::{Model, ModelError};

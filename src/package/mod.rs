@@ -12,6 +12,7 @@ pub mod description;
 pub mod documentation;
 pub mod feedthrough;
 pub mod library;
+pub mod ssp;
 pub mod variable_list;
 
 use crate::model::{Model, ModelError};
