@@ -264,13 +264,51 @@ def peak_gimbal_rate(traj):
     return float(max(r.max() for r in rates))
 
 
-def run(fmu_path, controller, t_end=60.0, h=0.02, start_values=None, record=(), extrapolate=False):
+class JacobiLink:
+    """The controller seen through the connections of a co-simulation
+    master that steps every FMU from the same communication point and then
+    exchanges their values (a Jacobi master: fmpy's SSP master, the
+    controller FMU of gyroflex.controller_fmu; docs/control.md):
+
+    - the commands the controller computes at t_k drive the plant over
+      [t_k+1, t_k+2] (the one-step delay of a connection);
+    - the connections carry 0 before the first exchange: the plant steps
+      over [0, h] with zero commands, the controller sees zero inputs at
+      t = 0 and so holds its outputs at their start values (`initial`, the
+      plant's initial commands), which drive the plant over [h, 2h]; the
+      controller starts (`reset`) at t = h."""
+
+    def __init__(self, controller, read, initial):
+        self.controller, self.read = controller, read
+        self.initial = list(initial)
+        self.carried = [0.0] * len(self.initial)
+
+    def commands(self, k, t, y):
+        """The controller FMU's outputs after its step at t = k h."""
+        if k == 0:
+            return self.initial
+        if k == 1:
+            self.controller.reset(self.read)
+        return self.controller.step(t, y)
+
+    def exchange(self, computed):
+        """What drives the plant over this step; `computed` the next."""
+        applied, self.carried = self.carried, list(computed)
+        return applied
+
+
+def run(fmu_path, controller, t_end=60.0, h=0.02, start_values=None, record=(), extrapolate=False, jacobi=False):
     """The closed loop of the protocol in fmpy; returns the trajectory (the
     controller's outputs, `record`'s names, the commands, "time",
     "target.quat[1..4]" and "singularity_measure"). With `extrapolate`, the
     commands ramp across each step with the slope of their last change
     (`fmi2SetRealInputDerivatives`, first-order extrapolation) instead of
-    being held."""
+    being held. With `jacobi`, the loop is that of the SSP package under a
+    Jacobi master (`JacobiLink`: the commands one step late); the recorded
+    commands are the controller's outputs at each point, not the ones
+    driving the plant."""
+    if extrapolate and jacobi:
+        raise ValueError("extrapolate and jacobi do not combine")
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -290,23 +328,27 @@ def run(fmu_path, controller, t_end=60.0, h=0.02, start_values=None, record=(), 
             s.setReal([vr[name]], [value])
         s.enterInitializationMode()
         s.exitInitializationMode()
-        controller.reset(lambda names: s.getReal([vr[n] for n in names]))
+        read = lambda names: s.getReal([vr[n] for n in names])  # noqa: E731
+        us = [vr[n] for n in controller.inputs]
+        link = JacobiLink(controller, read, s.getReal(us)) if jacobi else None
+        if link is None:
+            controller.reset(read)
         names = list(dict.fromkeys(list(controller.outputs) + list(record)))
         ys = [vr[n] for n in controller.outputs]
         rec = [vr[n] for n in names]
-        us = [vr[n] for n in controller.inputs]
         rows, cmds, deltas, times = [], [], [], []
         steps = int(round(t_end / h))
         for k in range(steps + 1):
             t = k * h
-            u = controller.step(t, s.getReal(ys))
+            y = s.getReal(ys)
+            u = controller.step(t, y) if link is None else link.commands(k, t, y)
             rows.append(s.getReal(rec))
             cmds.append(u)
             deltas.append(controller.last_delta)
             times.append(t)
             if k == steps:
                 break
-            s.setReal(us, u)
+            s.setReal(us, u if link is None else link.exchange(u))
             if extrapolate and len(cmds) > 1:
                 slope = [(a - b) / h for a, b in zip(cmds[-1], cmds[-2])]
                 s.setRealInputDerivatives(us, [1] * len(us), slope)
