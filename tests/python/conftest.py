@@ -32,3 +32,9 @@ def packaged_fmu(tmp_path_factory):
         return built[model]
 
     return fmu
+
+
+@pytest.fixture(scope="session")
+def gyroflex_bin():
+    """The gyroflex executable: `$GYROFLEX_BIN`, default target/release/gyroflex."""
+    return pathlib.Path(os.environ.get("GYROFLEX_BIN", ROOT / "target" / "release" / "gyroflex"))
