@@ -19,6 +19,11 @@ import zipfile
 # The source tree's copy of the law (python/gyroflex/controller_fmu/ -> root).
 TREE_LAW = pathlib.Path(__file__).resolve().parents[3] / "examples" / "python" / "steering_law.py"
 SLAVE = pathlib.Path(__file__).resolve().with_name("slave.py")
+# The module names inside the FMU (resources/): distinct from the example's
+# `steering_law`, so that a host process that imported that one (the
+# campaigns, the tests) does not hand it to the FMU in place of its copy.
+LAW_MODULE = "gyroflex_steering_law"
+SLAVE_MODULE = "gyroflex_steering_law_slave"
 
 
 def _load_law(path):
@@ -101,22 +106,25 @@ def build(plant_fmu, output, law_path=None):
     output.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="gyroflex-controller-") as tmp:
         tmp = pathlib.Path(tmp)
-        shutil.copy2(law_path, tmp / "steering_law.py")
+        law = tmp / f"{LAW_MODULE}.py"
+        shutil.copy2(law_path, law)
         (tmp / "controller_config.json").write_text(json.dumps(config, indent=1))
-        script = tmp / "slave.py"
+        script = tmp / f"{SLAVE_MODULE}.py"
         shutil.copy2(SLAVE, script)
+        loaded = set(sys.modules)
         sys.path.insert(0, str(tmp))
         try:
             built = FmuBuilder.build_FMU(
                 script,
                 dest=tmp / "out",
-                project_files=[tmp / "steering_law.py", tmp / "controller_config.json"],
+                project_files=[law, tmp / "controller_config.json"],
                 canHandleVariableCommunicationStepSize="true",
             )
         finally:
             sys.path.remove(str(tmp))
-            sys.modules.pop("steering_law", None)
-            sys.modules.pop("slave", None)
+            for name in (LAW_MODULE, SLAVE_MODULE):
+                if name not in loaded:
+                    sys.modules.pop(name, None)
         shutil.move(str(built), output)
     return output
 

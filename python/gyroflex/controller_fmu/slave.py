@@ -3,9 +3,10 @@ PythonFMU co-simulation slave (docs/control.md, "The controller as an FMU
 and an SSP package").
 
 This file is the FMU's slave script: `gyroflex.controller_fmu.build`
-bundles it with `steering_law.py` (the law itself, unchanged) and
-`controller_config.json` (the interface and the plant's parameter values,
-read from the plant FMU at build time) into `resources/`.
+bundles it (as `gyroflex_steering_law_slave.py`) with the law itself,
+unchanged, as `gyroflex_steering_law.py`, and `controller_config.json` (the
+interface and the plant's parameter values, read from the plant FMU at
+build time) into `resources/`.
 
 Variables (names as the plant's, so that an SSP connects them by name):
 - inputs: the plant outputs `Controller.outputs` reads (`bus.quat[1]`, ...);
@@ -31,7 +32,7 @@ import pathlib
 
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 
-import steering_law
+import gyroflex_steering_law as steering_law
 
 CONFIG = "controller_config.json"
 
