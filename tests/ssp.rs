@@ -358,7 +358,7 @@ fn the_command_writes_the_ssp_and_reports_a_bad_connection() {
     std::fs::write(&controller, controller_fmu(&INPUTS, &OUTPUTS)).unwrap();
     let lib = dir.path().join("libstand_in.so");
     std::fs::write(&lib, b"not a library").unwrap();
-    let out = dir.path().join("slew.ssp");
+    let out = dir.path().join("out/slew.ssp"); // the folder is made
     let run = |extra: &[&str]| {
         gyroflex()
             .arg("ssp")

@@ -13,7 +13,7 @@ use quick_xml::Writer;
 pub const SSD_NAMESPACE: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 /// The namespace of the common types (`ssc:Real`, ...).
 pub const SSC_NAMESPACE: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
-/// The component type of an FMU (SSP 1.0, 5.3.2).
+/// The component type of an FMU (an FMI 2.0 FMU, in SSP 1.0).
 pub const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
 
 /// What the description says: the names, the components (each from
