@@ -78,6 +78,11 @@ enum Command {
         /// simulation.t_end).
         #[arg(long)]
         stop_time: Option<f64>,
+        /// A parameter value the package carries, `element.variable=value`
+        /// (e.g. `plant.cmg1.gamma0=1.62`, `controller.omega_n=0.3`);
+        /// repeatable.
+        #[arg(long = "parameter", value_name = "ELEMENT.VARIABLE=VALUE")]
+        parameters: Vec<String>,
         /// The libgyroflex_fmu.so to bundle (as for `build`).
         #[arg(long)]
         library: Option<PathBuf>,
@@ -223,6 +228,7 @@ fn run(cli: Cli) -> Result<(), String> {
             output,
             connect,
             stop_time,
+            parameters,
             library,
         } => {
             let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
@@ -235,6 +241,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 out: &output,
                 connect: Some(connect.as_str()),
                 stop_time,
+                parameters: &parameters,
                 library: library.as_deref(),
             };
             eprintln!("{}", ssp::run(&m, &file, &args)?);

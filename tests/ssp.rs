@@ -8,7 +8,7 @@
 
 use gyroflex::model::Model;
 use gyroflex::package::archive::zip_bytes;
-use gyroflex::package::ssp::ssd::{FMU_TYPE, SSD_NAMESPACE};
+use gyroflex::package::ssp::ssd::{FMU_TYPE, SSD_NAMESPACE, SSV_NAMESPACE};
 use gyroflex::package::ssp::{layout, plant_fmu, resolve, Connect, LoopFmus};
 use gyroflex::package::{Entry, PackageOptions};
 use quick_xml::events::Event;
@@ -143,7 +143,14 @@ fn ssd_of(entries: &[Entry]) -> String {
 fn the_ssd_has_the_ssp_1_0_structure_of_the_closed_loop() {
     let (model, plant) = plant();
     let controller = controller_fmu(&INPUTS, &OUTPUTS);
-    let entries = layout(&model, &fmus(&plant, &controller), &Connect::Auto, 60.0).unwrap();
+    let entries = layout(
+        &model,
+        &fmus(&plant, &controller),
+        &Connect::Auto,
+        &[],
+        60.0,
+    )
+    .unwrap();
     let paths: Vec<&str> = entries.iter().map(|e| e.path.as_str()).collect();
     assert_eq!(
         paths,
@@ -408,4 +415,102 @@ fn the_command_writes_the_ssp_and_reports_a_bad_connection() {
     );
     let wrong = run(&["-o", dir.path().join("slew.zip").to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&wrong.stderr).contains("expected a file name ending in .ssp"));
+}
+
+#[test]
+fn parameter_values_are_carried_as_each_components_inline_parameter_set() {
+    let (model, plant) = plant();
+    let controller = controller_fmu(&INPUTS, &OUTPUTS);
+    let given = [
+        "plant.cmg1.gamma0=1.6207963267948966".to_string(),
+        "plant.bus.inertia[1]=90".to_string(),
+        "controller.omega_n=0.3".to_string(),
+    ];
+    let entries = layout(
+        &model,
+        &fmus(&plant, &controller),
+        &Connect::Auto,
+        &given,
+        60.0,
+    )
+    .unwrap();
+    let all = elements(&ssd_of(&entries));
+    assert_eq!(attr(&all[0].1, "xmlns:ssv"), SSV_NAMESPACE);
+    // (component, parameter set name, parameter, value), in order.
+    let mut found = Vec::new();
+    let mut component = String::new();
+    let mut set = String::new();
+    let mut parameter = String::new();
+    for (p, a) in &all {
+        if ends_with(p, &["ssd:Elements", "ssd:Component"]) {
+            component = attr(a, "name").to_string();
+        } else if ends_with(
+            p,
+            &[
+                "ssd:Component",
+                "ssd:ParameterBindings",
+                "ssd:ParameterBinding",
+                "ssd:ParameterValues",
+                "ssv:ParameterSet",
+            ],
+        ) {
+            assert_eq!(attr(a, "version"), "1.0");
+            set = attr(a, "name").to_string();
+        } else if ends_with(p, &["ssv:ParameterSet", "ssv:Parameters", "ssv:Parameter"]) {
+            parameter = attr(a, "name").to_string();
+        } else if ends_with(p, &["ssv:Parameter", "ssv:Real"]) {
+            let value: f64 = attr(a, "value").parse().unwrap();
+            found.push((component.clone(), set.clone(), parameter.clone(), value));
+        }
+    }
+    let s = |x: &str| x.to_string();
+    assert_eq!(
+        found,
+        [
+            (s("plant"), s("plant"), s("cmg1.gamma0"), 1.6207963267948966),
+            (s("plant"), s("plant"), s("bus.inertia[1]"), 90.0),
+            (s("controller"), s("controller"), s("omega_n"), 0.3),
+        ]
+    );
+}
+
+#[test]
+fn a_bad_parameter_value_names_the_variable_and_the_fmu() {
+    let (model, plant) = plant();
+    let controller = controller_fmu(&INPUTS, &OUTPUTS);
+    let err = |arg: &str| {
+        layout(
+            &model,
+            &fmus(&plant, &controller),
+            &Connect::Auto,
+            &[arg.to_string()],
+            60.0,
+        )
+        .unwrap_err()
+    };
+    assert_eq!(
+        err("plant.cmg1.gamma00=1"),
+        "--parameter plant.cmg1.gamma00=1: the plant FMU (bus_4vscmg_servo from models/bus_4vscmg_servo.toml) \
+         has no variable \"cmg1.gamma00\""
+    );
+    assert_eq!(
+        err("controller.bus.quat[1]=1"),
+        "--parameter controller.bus.quat[1]=1: \"bus.quat[1]\" of the controller FMU (steering_law.fmu) is input (Real), \
+         not a Real parameter"
+    );
+    assert!(err("plant.cmg1.gamma0=fast").ends_with("\"fast\" is not a number"));
+    assert!(err("plant.cmg1.gamma0").ends_with("expected element.variable=value"));
+    let twice = [
+        "controller.omega_n=0.3".to_string(),
+        "controller.omega_n=0.4".to_string(),
+    ];
+    let e = layout(
+        &model,
+        &fmus(&plant, &controller),
+        &Connect::Auto,
+        &twice,
+        60.0,
+    )
+    .unwrap_err();
+    assert!(e.ends_with("controller.omega_n is given twice"), "{e}");
 }

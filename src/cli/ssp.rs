@@ -25,6 +25,8 @@ pub struct SspArgs<'a> {
     pub out: &'a Path,
     pub connect: Option<&'a str>,
     pub stop_time: Option<f64>,
+    /// `element.variable=value`, carried in the package.
+    pub parameters: &'a [String],
     pub library: Option<&'a Path>,
 }
 
@@ -58,7 +60,7 @@ pub fn run(model: &Model, file: &str, args: &SspArgs) -> Result<String, String> 
         controller: &controller,
         controller_label: args.controller.display().to_string(),
     };
-    let entries = layout(model, &fmus, &connect, stop_time)?;
+    let entries = layout(model, &fmus, &connect, args.parameters, stop_time)?;
     // The folder of `-o` is made, as `simulate -o` makes its own.
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)

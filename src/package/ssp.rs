@@ -3,11 +3,13 @@
 //! `gyroflex build` packages it), a controller FMU given by the user, and
 //! their connections, matched by name or read from a file.
 //!
-//! The `.ssp` is a zip: `SystemStructure.ssd` ([`ssd::system_structure`]),
-//! `resources/plant.fmu`, `resources/controller.fmu`.
+//! The `.ssp` is a zip: `SystemStructure.ssd` ([`ssd::system_structure`],
+//! with the parameter values given, [`parameters`]), `resources/plant.fmu`,
+//! `resources/controller.fmu`.
 
 pub mod connections;
 pub mod interface;
+pub mod parameters;
 pub mod ssd;
 
 use super::{archive, library, Entry, PackageOptions};
@@ -65,15 +67,18 @@ pub fn resolve(
     Ok((vec![plant, controller], found))
 }
 
-/// Every file of the `.ssp` of `model`'s closed loop with the controller.
+/// Every file of the `.ssp` of `model`'s closed loop with the controller;
+/// `parameters` are `element.variable=value` ([`parameters::parse`]).
 pub fn layout(
     model: &Model,
     fmus: &LoopFmus,
     connect: &Connect,
+    parameters: &[String],
     stop_time: f64,
 ) -> Result<Vec<Entry>, String> {
     let (components, found) = resolve(fmus, connect)?;
     let refs: Vec<&Component> = components.iter().collect();
+    let bindings = parameters::parse_all(parameters, &refs)?;
     let name = format!("{}_closed_loop", model.name);
     let description = format!(
         "{} with its controller in closed loop (gyroflex ssp)",
@@ -85,6 +90,7 @@ pub fn layout(
         description: &description,
         components: &refs,
         connections: &found,
+        parameters: &bindings,
         stop_time,
     });
     Ok(vec![

@@ -5,6 +5,7 @@
 
 use super::connections::{Component, Connection};
 use super::interface::Port;
+use super::parameters::Binding;
 use crate::package::description::xml_double;
 use quick_xml::events::{BytesDecl, Event};
 use quick_xml::Writer;
@@ -13,6 +14,8 @@ use quick_xml::Writer;
 pub const SSD_NAMESPACE: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 /// The namespace of the common types (`ssc:Real`, ...).
 pub const SSC_NAMESPACE: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
+/// The namespace of parameter values (`ssv:ParameterSet`).
+pub const SSV_NAMESPACE: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
 /// The component type of an FMU (an FMI 2.0 FMU, in SSP 1.0).
 pub const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
 
@@ -24,6 +27,7 @@ pub struct SystemSpec<'a> {
     pub description: &'a str,
     pub components: &'a [&'a Component],
     pub connections: &'a [Connection],
+    pub parameters: &'a [Binding],
     pub stop_time: f64,
 }
 
@@ -48,6 +52,7 @@ fn write_document(w: &mut W, spec: &SystemSpec) -> XResult {
     w.create_element("ssd:SystemStructureDescription")
         .with_attribute(("xmlns:ssc", SSC_NAMESPACE))
         .with_attribute(("xmlns:ssd", SSD_NAMESPACE))
+        .with_attribute(("xmlns:ssv", SSV_NAMESPACE))
         .with_attribute(("version", "1.0"))
         .with_attribute(("name", spec.name))
         .with_attribute(("generationTool", tool.as_str()))
@@ -73,7 +78,10 @@ fn write_system(w: &mut W, spec: &SystemSpec) -> XResult {
                 .with_attribute(("name", c.name.as_str()))
                 .with_attribute(("type", FMU_TYPE))
                 .with_attribute(("source", source.as_str()))
-                .write_inner_content(|w| write_connectors(w, c, spec.connections))?;
+                .write_inner_content(|w| {
+                    write_connectors(w, c, spec.connections)?;
+                    write_bindings(w, c, spec.parameters)
+                })?;
         }
         Ok::<(), quick_xml::Error>(())
     })?;
@@ -119,5 +127,50 @@ fn write_connectors(w: &mut W, c: &Component, connections: &[Connection]) -> XRe
 fn write_type(w: &mut W, p: &Port) -> XResult {
     let tag = format!("ssc:{}", p.kind);
     w.create_element(tag.as_str()).write_empty()?;
+    Ok(())
+}
+
+/// The component's parameter values, if any: one ParameterBinding with an
+/// inline ParameterSet (no `source`: the values are in the .ssd), names
+/// relative to the component.
+fn write_bindings(w: &mut W, c: &Component, parameters: &[Binding]) -> XResult {
+    let mine: Vec<&Binding> = parameters.iter().filter(|b| b.element == c.name).collect();
+    if mine.is_empty() {
+        return Ok(());
+    }
+    w.create_element("ssd:ParameterBindings")
+        .write_inner_content(|w| {
+            w.create_element("ssd:ParameterBinding")
+                .write_inner_content(|w| {
+                    w.create_element("ssd:ParameterValues")
+                        .write_inner_content(|w| {
+                            w.create_element("ssv:ParameterSet")
+                                .with_attribute(("version", "1.0"))
+                                .with_attribute(("name", c.name.as_str()))
+                                .write_inner_content(|w| write_parameter_set(w, &mine))?;
+                            Ok::<(), quick_xml::Error>(())
+                        })?;
+                    Ok::<(), quick_xml::Error>(())
+                })?;
+            Ok::<(), quick_xml::Error>(())
+        })?;
+    Ok(())
+}
+
+fn write_parameter_set(w: &mut W, bindings: &[&Binding]) -> XResult {
+    w.create_element("ssv:Parameters")
+        .write_inner_content(|w| {
+            for b in bindings {
+                w.create_element("ssv:Parameter")
+                    .with_attribute(("name", b.name.as_str()))
+                    .write_inner_content(|w| {
+                        w.create_element("ssv:Real")
+                            .with_attribute(("value", xml_double(b.value).as_str()))
+                            .write_empty()?;
+                        Ok::<(), quick_xml::Error>(())
+                    })?;
+            }
+            Ok::<(), quick_xml::Error>(())
+        })?;
     Ok(())
 }
