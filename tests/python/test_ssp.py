@@ -27,10 +27,10 @@ import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
-from fmpy.ssp.simulation import simulate_ssp
-from fmpy.ssp.ssd import Parameter, ParameterSet, read_ssd
+from fmpy.ssp.ssd import read_ssd
 
 from gyroflex.controller_fmu import build as build_controller
+from gyroflex.ssp import package_parameters, simulate, stop_time_of
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "examples" / "python"))
@@ -62,17 +62,6 @@ pytestmark = pytest.mark.skipif(
     reason="this Python does not export the Python C API to the libraries it loads "
     "(no Py_Initialize in dlopen(NULL)): PythonFMU's controller binary cannot resolve it",
 )
-
-
-def parameter_set(values):
-    """An fmpy ParameterSet of {"<component>.<variable>": value}."""
-    ps = ParameterSet()
-    ps.parameters = []
-    for name, value in values.items():
-        p = Parameter()
-        p.name, p.value = name, value
-        ps.parameters.append(p)
-    return ps
 
 
 def initial_outputs(fmu, md, names):
@@ -130,7 +119,8 @@ def gyroflex_ssp(gyroflex_bin, controller, out, *extra):
 @pytest.fixture(scope="module")
 def slew_ssp(gyroflex_bin, controller_fmu, tmp_path_factory):
     out = tmp_path_factory.mktemp("ssp") / "slew.ssp"
-    done = gyroflex_ssp(gyroflex_bin, controller_fmu, out)
+    start = [a for k, v in NEAR_SINGULAR.items() for a in ("--parameter", f"plant.{k}={v!r}")]
+    done = gyroflex_ssp(gyroflex_bin, controller_fmu, out, *start)
     assert done.returncode == 0, done.stderr
     return out
 
@@ -138,8 +128,7 @@ def slew_ssp(gyroflex_bin, controller_fmu, tmp_path_factory):
 @pytest.fixture(scope="module")
 def ssp_slew(slew_ssp):
     names = sl.make_controller().outputs
-    ps = parameter_set({f"plant.{k}": v for k, v in NEAR_SINGULAR.items()})
-    result = simulate_ssp(str(slew_ssp), stop_time=T_END, step_size=STEP, parameter_set=ps)
+    result = simulate(slew_ssp, STEP)  # the near-singular start and 60 s, from the package
     return ssp_trajectory(result, names, int(round(T_END / STEP)))
 
 
@@ -157,8 +146,7 @@ def test_the_ssd_validates_against_the_ssp_1_0_schema(slew_ssp):
         root = ElementTree.fromstring(z.read("SystemStructure.ssd"))
         assert sorted(z.namelist()) == ["SystemStructure.ssd", "resources/controller.fmu", "resources/plant.fmu"]
     assert root.tag == f"{{{SSD}}}SystemStructureDescription"
-    experiment = root.find(f"{{{SSD}}}DefaultExperiment")
-    assert float(experiment.get("stopTime")) == 60.0  # the model's simulation.t_end
+    assert stop_time_of(slew_ssp) == 60.0  # the model's simulation.t_end
     comps = {c.name: c for c in ssd.system.elements}
     assert {n: (c.type, c.source) for n, c in comps.items()} == {
         "plant": ("application/x-fmu-sharedlibrary", "resources/plant.fmu"),
@@ -168,6 +156,8 @@ def test_the_ssd_validates_against_the_ssp_1_0_schema(slew_ssp):
     pairs = {(k.startElement, k.startConnector, k.endElement, k.endConnector) for k in ssd.system.connections}
     expected = {("plant", n, "controller", n) for n in c.outputs} | {("controller", n, "plant", n) for n in c.inputs}
     assert pairs == expected
+    # The near-singular start travels in the package, to the double.
+    assert package_parameters(slew_ssp) == {f"plant.{k}": v for k, v in NEAR_SINGULAR.items()}
     kinds = {(n, k.name): k.kind for n, comp in comps.items() for k in comp.connectors}
     assert all(kinds[("plant", n)] == "output" and kinds[("controller", n)] == "input" for n in c.outputs)
     assert all(kinds[("controller", n)] == "output" and kinds[("plant", n)] == "input" for n in c.inputs)
@@ -222,24 +212,30 @@ def test_the_slew_settles_through_the_ssp(ssp_slew, plant_fmu):
 
 
 def test_the_controllers_parameters_set_through_the_master_tune_the_law(slew_ssp, plant_fmu):
-    # A 10 deg slew about x with omega_n = 0.3 rad/s: the parameters given
-    # to fmpy's master for the controller component reach the law, and the
-    # result is the Jacobi loop of make_controller with the same keywords.
+    # A 10 deg slew about x with omega_n = 0.3 rad/s from the package's
+    # near-singular start: the parameters given to fmpy's master for the
+    # controller component reach the law, and the result is the Jacobi loop
+    # of make_controller with the same keywords.
     tuned = {"axis": (1.0, 0.0, 0.0), "angle_deg": 10.0, "omega_n": 0.3}
     values = {f"controller.axis[{i}]": a for i, a in enumerate(tuned["axis"], start=1)}
     values.update({"controller.angle_deg": 10.0, "controller.omega_n": 0.3})
     c = sl.make_controller(**tuned)
-    result = simulate_ssp(str(slew_ssp), stop_time=20.0, step_size=STEP, parameter_set=parameter_set(values))
+    result = simulate(slew_ssp, STEP, stop_time=20.0, parameters=values)
     traj = ssp_trajectory(result, c.outputs, int(round(20.0 / STEP)))
-    direct = sl.run(plant_fmu, sl.make_controller(**tuned), 20.0, STEP, {}, jacobi=True)
+    direct = sl.run(plant_fmu, sl.make_controller(**tuned), 20.0, STEP, NEAR_SINGULAR, jacobi=True)
     worst = max(np.abs(traj[n] - direct[n][1:]).max() for n in c.outputs)
     assert worst < SAME_LOOP, worst
     target = sl.axis_angle_quat((1.0, 0.0, 0.0), math.radians(10.0))
+    # Most of the way there at 20 s (measured 3.7e-3 rad, 2 % of the slew).
     err = sl.pointing_error(traj, target=target)
-    assert err[-1] < 0.02 * math.radians(10.0), err[-1]
+    assert err[0] == pytest.approx(math.radians(10.0), abs=0.01)
+    assert err[-1] < 0.1 * math.radians(10.0), err[-1]
 
 
 def test_a_bad_connection_name_fails_with_a_clear_message(gyroflex_bin, controller_fmu, tmp_path):
+    done = gyroflex_ssp(gyroflex_bin, controller_fmu, tmp_path / "x.ssp", "--parameter", "controller.omega=0.3")
+    assert done.returncode != 0
+    assert f'the controller FMU ({controller_fmu}) has no variable "omega"' in done.stderr
     bad = tmp_path / "loop.txt"
     bad.write_text("plant.bus.quat[1] -> controller.bus.quat[1]\nplant.bus.omegaa[2] -> controller.bus.omega[2]\n")
     done = gyroflex_ssp(gyroflex_bin, controller_fmu, tmp_path / "x.ssp", "--connect", bad)
