@@ -514,3 +514,34 @@ fn a_bad_parameter_value_names_the_variable_and_the_fmu() {
     .unwrap_err();
     assert!(e.ends_with("controller.omega_n is given twice"), "{e}");
 }
+
+#[test]
+fn a_controller_that_is_not_an_fmu_is_named() {
+    let (_, plant) = plant();
+    let not_zip = b"PK? no".to_vec();
+    let e = resolve(&fmus(&plant, &not_zip), &Connect::Auto).unwrap_err();
+    assert!(
+        e.starts_with("steering_law.fmu: not an FMU (zip archive)"),
+        "{e}"
+    );
+    let no_description = zip_bytes(&[Entry {
+        path: "resources/x".into(),
+        bytes: vec![],
+    }])
+    .unwrap();
+    let e = resolve(&fmus(&plant, &no_description), &Connect::Auto).unwrap_err();
+    assert!(
+        e.starts_with("steering_law.fmu: no modelDescription.xml"),
+        "{e}"
+    );
+    let untyped = zip_bytes(&[Entry {
+        path: "modelDescription.xml".into(),
+        bytes: b"<fmiModelDescription><ModelVariables><ScalarVariable name=\"u\" causality=\"input\"/></ModelVariables></fmiModelDescription>".to_vec(),
+    }])
+    .unwrap();
+    let e = resolve(&fmus(&plant, &untyped), &Connect::Auto).unwrap_err();
+    assert_eq!(
+        e,
+        "steering_law.fmu: modelDescription.xml: variable \"u\" has no type element"
+    );
+}

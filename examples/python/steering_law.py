@@ -395,6 +395,7 @@ def main():
     p.add_argument("--t-end", type=float, default=60.0)
     p.add_argument("--step", type=float, default=0.02)
     p.add_argument("--from-zero", action="store_true", help="start at gamma = 0, not near the singular configuration")
+    p.add_argument("--jacobi", action="store_true", help="the commands one step late, as through an SSP master (JacobiLink)")
     a = p.parse_args()
     root = pathlib.Path(__file__).resolve().parents[2]
     fmu = a.fmu
@@ -404,7 +405,7 @@ def main():
         subprocess.run([gyroflex, "build", root / "models" / "bus_4vscmg_servo.toml", "-o", fmu], check=True)
     start = {} if a.from_zero else {f"{d}.gamma0": g for d, g in zip(DEVICES, NEAR_SINGULAR_GAMMA0)}
     c = make_controller()
-    traj = run(fmu, c, a.t_end, a.step, start, record=[f"{d}.gamma_dot" for d in DEVICES])
+    traj = run(fmu, c, a.t_end, a.step, start, record=[f"{d}.gamma_dot" for d in DEVICES], jacobi=a.jacobi)
     err = pointing_error(traj)
     print(f"final pointing error  {err[-1]:.3e} rad")
     print(f"settling time (1e-3)  {settling_time(traj):.2f} s")
