@@ -299,4 +299,13 @@ fn simulate_makes_the_output_folder() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(std::fs::read_to_string(&csv).unwrap().starts_with("time,"));
+    // `build -o DIR/FILE` too.
+    let fmu = dir.path().join("out/fmus/bus.fmu");
+    let out = gyroflex().args(["build", "-o"]).arg(&fmu).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(fmu.is_file());
 }

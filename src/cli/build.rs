@@ -30,6 +30,7 @@ pub fn run(
             path.display()
         ));
     }
+    super::make_parent_dir(&path).map_err(|e| format!("-o {e}"))?;
     let opts = PackageOptions {
         library: library.map(Path::to_path_buf),
     };

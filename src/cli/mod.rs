@@ -38,3 +38,13 @@ pub fn load_runnable_model(path: Option<&Path>) -> Result<Model, String> {
     crate::model::validate_runnable(&model, &file).map_err(|e| e.to_string())?;
     Ok(model)
 }
+
+/// Makes the folder of an output file the user names (`-o out/x.fmu`), as
+/// a fresh clone has no `out/`.
+pub fn make_parent_dir(path: &Path) -> Result<(), String> {
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(dir) => std::fs::create_dir_all(dir)
+            .map_err(|e| format!("{}: cannot make the folder: {e}", dir.display())),
+        None => Ok(()),
+    }
+}

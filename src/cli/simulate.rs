@@ -498,10 +498,7 @@ pub fn command(
     let (done, dest) = match output {
         Some(p) => {
             // The folder the user names is made if missing (`-o out/x.csv`).
-            if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir)
-                    .map_err(|e| format!("{}: cannot make the folder: {e}", dir.display()))?;
-            }
+            super::make_parent_dir(p)?;
             let f = std::fs::File::create(p)
                 .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
             let mut w = std::io::BufWriter::new(f);

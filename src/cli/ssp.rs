@@ -62,10 +62,7 @@ pub fn run(model: &Model, file: &str, args: &SspArgs) -> Result<String, String> 
     };
     let entries = layout(model, &fmus, &connect, args.parameters, stop_time)?;
     // The folder of `-o` is made, as `simulate -o` makes its own.
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| format!("-o {}: cannot make the folder: {e}", args.out.display()))?;
-    }
+    super::make_parent_dir(args.out).map_err(|e| format!("-o {e}"))?;
     archive::write_zip(args.out, &entries)?;
     Ok(format!(
         "wrote {} (plant {} from {file}, controller {}, library {})",
