@@ -44,6 +44,8 @@ pub enum Var {
     SysV,
     SysE,
     SysWMotor,
+    /// Work of the external loads since the start (docs/derivation.md (14.5)).
+    SysWExt,
     SysQuatNormDrift,
     /// Modal coordinate and rate of flexible body `j`, mode `m`.
     ModalEta(usize, usize),
@@ -62,6 +64,10 @@ pub enum Var {
     JointTau(usize),
     ForceExt(usize, usize),
     TorqueExt(usize, usize),
+    /// Force and torque at load point `l` (`LoadPoint::index`), component
+    /// `i` in the load's frame.
+    LoadForce(usize, usize),
+    LoadTorque(usize, usize),
 }
 
 /// One named variable.
@@ -224,7 +230,7 @@ const DEVICE_AXES: [Entry; 4] = [
 
 /// The system as a whole.
 #[rustfmt::skip]
-const SYSTEM: [Entry; 7] = [
+const SYSTEM: [Entry; 8] = [
     entry("system.H[{i}]", |_, _, i| Var::SysH(i), Output, Same("N.m.s", 3),
         "Total angular momentum about the system centre of mass, inertial {x}"),
     entry("system.p[{i}]", |_, _, i| Var::SysP(i), Output, Same("N.s", 3),
@@ -236,6 +242,8 @@ const SYSTEM: [Entry; 7] = [
         "Total mechanical energy T + V"),
     entry("system.W_motor", |_, _, _| Var::SysWMotor, Output, Same("J", 1),
         "Work done by all VSCMG motors since the start"),
+    entry("system.W_ext", |_, _, _| Var::SysWExt, Output, Same("J", 1),
+        "Work done by the external loads (origin and point loads) since the start"),
     entry("system.quat_norm_drift", |_, _, _| Var::SysQuatNormDrift, Output, Same("1", 1),
         "Largest deviation of a hinge quaternion norm from 1 before renormalisation"),
 ];
@@ -287,6 +295,16 @@ const EXTERNAL: [Entry; 2] = [
         "External torque on {n}, body-frame {x}"),
 ];
 
+/// Per load point of a body (`{node}` is the load's name, `{frame}` its
+/// frame's word).
+#[rustfmt::skip]
+const LOAD_POINT: [Entry; 2] = [
+    entry("{n}.{node}.F[{i}]", |l, _, i| Var::LoadForce(l, i), Input, Same("N", 3),
+        "Force at load point {node} of {n}, {frame}-frame {x}"),
+    entry("{n}.{node}.T[{i}]", |l, _, i| Var::LoadTorque(l, i), Input, Same("N.m", 3),
+        "Torque at load point {node} of {n}, {frame}-frame {x}"),
+];
+
 /// The object a list of entries is filled in for.
 #[derive(Clone, Copy, Default)]
 struct Object<'a> {
@@ -300,6 +318,7 @@ struct Object<'a> {
     modes: usize,
     gimbal: &'a str,
     wheel: &'a str,
+    frame: &'a str,
 }
 
 impl Object<'_> {
@@ -324,6 +343,7 @@ impl Object<'_> {
                 "kind" => out.push_str(self.kind.map_or("", JointKind::name)),
                 "gimbal" => out.push_str(self.gimbal),
                 "wheel" => out.push_str(self.wheel),
+                "frame" => out.push_str(self.frame),
                 "i" => out.push_str(&(i + 1).to_string()),
                 "i0" => out.push_str(&i.to_string()),
                 "x" => out.push_str(["x", "y", "z"][i]),
@@ -429,6 +449,15 @@ impl VariableTable {
             if b.external_load {
                 push(&mut v, &EXTERNAL, body);
             }
+            for l in &b.loads {
+                let point = Object {
+                    index: l.index,
+                    node: &l.name,
+                    frame: l.frame.name(),
+                    ..body
+                };
+                push(&mut v, &LOAD_POINT, point);
+            }
         }
         VariableTable { variables: v }
     }
@@ -463,6 +492,8 @@ pub fn read_input(inp: &Inputs, var: Var) -> Option<f64> {
         Var::JointTau(k) => inp.tau[k],
         Var::ForceExt(j, i) => inp.f_ext[j][i],
         Var::TorqueExt(j, i) => inp.t_ext[j][i],
+        Var::LoadForce(l, i) => inp.load_f[l][i],
+        Var::LoadTorque(l, i) => inp.load_t[l][i],
         _ => return None,
     })
 }
@@ -479,6 +510,8 @@ pub fn write_input(inp: &mut Inputs, var: Var, value: f64) -> bool {
         Var::JointTau(k) => inp.tau[k] = value,
         Var::ForceExt(j, i) => inp.f_ext[j][i] = value,
         Var::TorqueExt(j, i) => inp.t_ext[j][i] = value,
+        Var::LoadForce(l, i) => inp.load_f[l][i] = value,
+        Var::LoadTorque(l, i) => inp.load_t[l][i] = value,
         _ => return false,
     }
     true

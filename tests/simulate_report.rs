@@ -53,7 +53,7 @@ fn a_piped_run_prints_one_summary_line_and_no_progress() {
         word.parse().unwrap_or_else(|_| panic!("{word:?} in {l}"))
     };
     assert!(drift("|ΔH|/|H| ") < 1e-8, "{l}");
-    assert!(drift("|Δ(E − W_motor)|/E ") < 1e-8, "{l}");
+    assert!(drift("|Δ(E − W_motor − W_ext)|/E ") < 1e-8, "{l}");
 }
 
 #[test]
@@ -89,7 +89,7 @@ fn a_quantity_not_conserved_is_reported_as_such() {
     ]);
     assert!(ok, "{err}");
     assert!(
-        err.contains("|Δ(E − W_motor)|/E n/a (not conserved)"),
+        err.contains("|Δ(E − W_motor − W_ext)|/E n/a (not conserved)"),
         "{err}"
     );
 }

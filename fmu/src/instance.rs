@@ -243,6 +243,8 @@ fn fits(sim: &Simulation, snap: &Snapshot) -> bool {
         && a.tau.len() == b.tau.len()
         && a.f_ext.len() == b.f_ext.len()
         && a.t_ext.len() == b.t_ext.len()
+        && a.load_f.len() == b.load_f.len()
+        && a.load_t.len() == b.load_t.len()
 }
 
 /// Tolerance on communication points, relative to the step (see

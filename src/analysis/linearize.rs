@@ -145,6 +145,7 @@ pub fn full_state_labels(model: &Model) -> Vec<String> {
         v[l.omega().start + i] = format!("{}.Omega", d.name);
     }
     v[l.w_motor()] = "system.W_motor".into();
+    v[l.w_ext()] = "system.W_ext".into();
     v
 }
 

@@ -12,8 +12,9 @@ pub struct RunSummary {
     pub t_start: f64,
     pub t_end: f64,
     /// The largest relative drift of the angular momentum and of the
-    /// energy balance `E − W_motor` over the run (`None` where the run
-    /// does not conserve it: a load or a damper acted).
+    /// energy balance `E − W_motor − W_ext` over the run (`None` where the
+    /// run does not conserve it: an external load acted, for `H`; a damper
+    /// or hinge actuator, for the balance).
     pub drift: [Option<f64>; 2],
 }
 
@@ -144,7 +145,7 @@ pub fn summary_text(dest: &str, s: &RunSummary, cpu: Duration) -> String {
     let cpu = cpu.as_secs_f64();
     format!(
         "wrote {dest}: {} rows, t = {} .. {} s ({span} s simulated), CPU {}, real-time factor {}, \
-         drift |ΔH|/|H| {}, energy balance |Δ(E − W_motor)|/E {}",
+         drift |ΔH|/|H| {}, energy balance |Δ(E − W_motor − W_ext)|/E {}",
         s.rows,
         s.t_start,
         s.t_end,
@@ -188,7 +189,10 @@ mod tests {
         );
         assert!(t.contains("CPU 0.125 s, real-time factor 160×"), "{t}");
         assert!(t.contains("|ΔH|/|H| 3.2e-12"), "{t}");
-        assert!(t.contains("|Δ(E − W_motor)|/E n/a (not conserved)"), "{t}");
+        assert!(
+            t.contains("|Δ(E − W_motor − W_ext)|/E n/a (not conserved)"),
+            "{t}"
+        );
     }
 
     #[test]

@@ -45,6 +45,10 @@ impl Formulation for Workspace {
         solve_free(self, false)
     }
 
+    fn external_power(&self) -> f64 {
+        self.ext_power
+    }
+
     fn motion(&self, model: &Model, _x: &[f64], out: &mut Motion) {
         for (o, b) in out.bodies.iter_mut().zip(&self.bodies) {
             o.q_N_B = b.q_N_B;

@@ -7,6 +7,7 @@ pub mod formulation;
 pub mod forward;
 pub mod kinematics;
 pub mod matrices;
+pub mod point_loads;
 pub mod workspace;
 
 pub use forward::accelerations;

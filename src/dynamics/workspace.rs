@@ -168,6 +168,8 @@ pub struct Workspace {
     pub chol: DMatrix<f64>,
     /// Right-hand side, then solution, of the reduced system (length `nu`).
     pub rhs: Vec<f64>,
+    /// Power of the external loads at the last assembly, eq. (14.5).
+    pub ext_power: f64,
 }
 
 impl Workspace {
@@ -177,7 +179,7 @@ impl Workspace {
         let nb = model.bodies.len();
         let nd = model.devices.len();
         let nz = layout.nz();
-        // Node slots: parents' nodes of children, and device nodes.
+        // Node slots: parents' nodes of children, device and load nodes.
         let mut node_slots: Vec<(usize, usize)> = Vec::new();
         let mut body_node_slot: Vec<Vec<usize>> = model
             .bodies
@@ -198,6 +200,13 @@ impl Workspace {
         for d in &model.devices {
             if let Some(k) = d.node {
                 need(d.body, k, &mut node_slots);
+            }
+        }
+        for (j, b) in model.bodies.iter().enumerate() {
+            for l in &b.loads {
+                if let crate::model::LoadSite::Node(k) = l.site {
+                    need(j, k, &mut node_slots);
+                }
             }
         }
         let flex_support: Vec<Vec<usize>> = model
@@ -267,6 +276,7 @@ impl Workspace {
             flex_support,
             chol: DMatrix::zeros(nu, nu),
             rhs: vec![0.0; nu],
+            ext_power: 0.0,
         }
     }
 }

@@ -11,10 +11,10 @@ pub mod schema;
 pub mod sid;
 mod words;
 
-pub use build::{Body, Channel, Device, Joint, Model};
+pub use build::{Body, Channel, Device, Joint, LoadPoint, LoadSite, Model};
 pub use error::ModelError;
 pub use runnable::validate_runnable;
-pub use schema::{DeviceKind, DriveMode, JointKind, Method, ModelFile};
+pub use schema::{DeviceKind, DriveMode, JointKind, LoadFrame, Method, ModelFile};
 
 use std::path::Path;
 

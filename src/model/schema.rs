@@ -215,6 +215,40 @@ pub struct BodySpec {
     /// Modal data making the body flexible (docs/conventions.md §6); rigid without.
     #[serde(default)]
     pub flex: Option<FlexSpec>,
+    /// Points where an input force and torque act (docs/model-format.md
+    /// "Loads"): inputs `<body>.<name>.F[i]`, `<body>.<name>.T[i]`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub loads: Vec<LoadSpec>,
+}
+
+file_words! {
+    /// The frame a point load's components are given in.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize)]
+    pub enum LoadFrame {
+        /// Fixed in the body (a flexible body's node frame, deformed with it).
+        #[default]
+        Body = "body",
+        /// Fixed in the inertial frame N.
+        Inertial = "inertial",
+    }
+}
+
+/// One load point of a body: a node of a flexible body, or a point of a
+/// rigid body given by its position in the body frame.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadSpec {
+    /// Name of the point in the variable names `<body>.<name>.F[i]`.
+    pub name: String,
+    /// Node of a flexible body the load acts at (its deformed position).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub node: Option<String>,
+    /// Point of a rigid body, body frame [m].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position: Option<[f64; 3]>,
+    /// Frame of the input components: `"body"` (default) or `"inertial"`.
+    #[serde(default)]
+    pub frame: LoadFrame,
 }
 
 /// Flexible-body data: a generated beam or lumped nodal data.

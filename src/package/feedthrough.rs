@@ -87,7 +87,13 @@ fn generic_state(sim: &mut Simulation, seed: u64) {
     for v in inputs.tau.iter_mut() {
         *v = 1e-3 * r.next();
     }
-    for f in inputs.f_ext.iter_mut().chain(inputs.t_ext.iter_mut()) {
+    let loads = inputs.load_f.iter_mut().chain(inputs.load_t.iter_mut());
+    for f in inputs
+        .f_ext
+        .iter_mut()
+        .chain(inputs.t_ext.iter_mut())
+        .chain(loads)
+    {
         for v in f.iter_mut() {
             *v = 1e-3 * r.next();
         }

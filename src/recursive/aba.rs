@@ -46,6 +46,7 @@ pub(super) fn solve(
             Load::Impulse(_) => MotorTorques::default(),
         };
     }
+    ws.ext_power = 0.0;
     for j in 0..model.bodies.len() {
         outward_body(model, ws, j, x, load);
     }
@@ -205,6 +206,10 @@ fn body_forces(model: &Model, ws: &mut Workspace, j: usize, x: &[f64], load: Loa
         let eta = &x[fb.q_offset..fb.q_offset + fb.n_modes];
         let eta_d = &x[l.nq + fb.u_offset..l.nq + fb.u_offset + fb.n_modes];
         flexible_body(fb, &mut ws.flex[fi], b, &g_B, eta, eta_d, inputs.is_some());
+    }
+    if let Some(inp) = inputs {
+        // Point loads and the external loads' power, eq. (R24)–(R25).
+        super::point_loads::add_point_loads(model, ws, j, x, inp);
     }
 }
 

@@ -43,6 +43,10 @@ impl Formulation for Workspace {
         result
     }
 
+    fn external_power(&self) -> f64 {
+        self.ext_power
+    }
+
     fn motion(&self, model: &Model, x: &[f64], out: &mut Motion) {
         motion(model, self, x, out)
     }

@@ -33,6 +33,7 @@ mod leaf;
 mod load;
 mod modal;
 mod observe;
+mod point_loads;
 mod spatial;
 mod support;
 mod workspace;

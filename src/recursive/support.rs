@@ -77,6 +77,8 @@ pub fn check_supported(model: &Model) -> Result<(), Unsupported> {
             devices: _,
             file_index: _,
             flex: _,
+            // Point loads act through the spatial force and modal rows.
+            loads: _,
         } = b;
         if parent.is_some_and(|p| p >= j) {
             return refuse(format!("body {name} is numbered before its parent"));

@@ -33,6 +33,9 @@ pub(super) struct BodyScratch {
     pub(super) u_vec: Vector6<f64>,
     /// Classical spatial acceleration `[ω̇; a_B]`.
     pub(super) acc: Vector6<f64>,
+    /// Spatial velocity `[ω; v_B]` (set where external loads are applied,
+    /// `point_loads`).
+    pub(super) vel: Vector6<f64>,
     /// Index into `Workspace::flex` of this body's modal data, if flexible.
     pub(super) flex: Option<usize>,
     /// Index into `Workspace::flex` of the parent's modal data when this
@@ -56,6 +59,7 @@ impl Default for BodyScratch {
             d_inv: Matrix6::identity(),
             u_vec: Vector6::zeros(),
             acc: Vector6::zeros(),
+            vel: Vector6::zeros(),
             flex: None,
             parent_flex: None,
         }
@@ -173,6 +177,8 @@ pub struct Workspace {
     pub(super) dev_cols: Vec<Vec<Vector3<f64>>>,
     /// The state with every speed zero, for the impulse solve (eq. (7.4)).
     pub(super) x_still: Vec<f64>,
+    /// Power of the external loads at the last solve, eq. (R25).
+    pub(super) ext_power: f64,
 }
 
 impl Workspace {
@@ -216,6 +222,7 @@ impl Workspace {
             node_cols,
             dev_cols,
             x_still: vec![0.0; layout.len()],
+            ext_power: 0.0,
         })
     }
 

@@ -1,6 +1,6 @@
 //! The drift monitor (docs/reliability.md, "Integration failures"): where
 //! the physics conserves them, the angular momentum about the system centre
-//! of mass and the energy balance `E − W_motor` are watched at every output,
+//! of mass and the energy balance `E − W_motor − W_ext` are watched at every output,
 //! so that an integration that is stable but inaccurate (a step too long for
 //! a stiff spring, say) does not pass silently.
 
@@ -23,8 +23,9 @@ pub const DRIFT_FAILURE: f64 = 5e-2;
 pub enum Conserved {
     /// `|H − H₀| / max |H|` (no external load acts).
     AngularMomentum,
-    /// `|(E − W_motor) − (E₀ − W₀)| / max(|E₀ − W₀|, T, |W_motor|)` (no
-    /// external load, hinge actuator or damper acts).
+    /// `|(E − W) − (E₀ − W₀)| / max(|E₀ − W₀|, T, |W|)` with `W = W_motor +
+    /// W_ext` (the external loads' work counted, eq. (14.5); no hinge
+    /// actuator or damper acts).
     EnergyBalance,
 }
 
@@ -32,7 +33,7 @@ impl Conserved {
     pub fn name(self) -> &'static str {
         match self {
             Conserved::AngularMomentum => "|ΔH|/|H|",
-            Conserved::EnergyBalance => "the energy balance |Δ(E − W_motor)|/E",
+            Conserved::EnergyBalance => "the energy balance |Δ(E − W_motor − W_ext)|/E",
         }
     }
 }
@@ -64,14 +65,6 @@ pub struct DriftMonitor {
     e: Watch,
 }
 
-fn any_load(inputs: &Inputs) -> bool {
-    inputs
-        .f_ext
-        .iter()
-        .chain(&inputs.t_ext)
-        .any(|v| v != &Vector3::zeros())
-}
-
 /// No damper in the model (hinge dampers, modal damping).
 fn undamped(model: &Model) -> bool {
     model.bodies.iter().all(|b| {
@@ -91,13 +84,14 @@ impl DriftMonitor {
     /// Takes the reference values, unless it has them: the simulation calls
     /// this at every evaluation, so the reference is the first evaluated
     /// state of the run even when the first check comes after a step.
-    pub fn start(&mut self, model: &Model, q: &SystemQuantities, w_motor: f64) {
+    /// `work` is `W_motor + W_ext` ([`crate::system::StateLayout::work_done`]).
+    pub fn start(&mut self, model: &Model, q: &SystemQuantities, work: f64) {
         if self.started {
             return;
         }
         self.started = true;
         self.h0 = q.h_N;
-        self.balance0 = q.energy() - w_motor;
+        self.balance0 = q.energy() - work;
         self.h = Watch {
             on: true,
             ..Watch::default()
@@ -109,19 +103,21 @@ impl DriftMonitor {
     }
 
     /// Updates the monitor with the quantities at one output and returns
-    /// the relative drift of each quantity still conserved.
+    /// the relative drift of each quantity still conserved; `work` is
+    /// `W_motor + W_ext`. An external load stops the watch of `H` (it
+    /// changes it) but not of the energy balance, whose `W_ext` counts its
+    /// work.
     pub fn observe(
         &mut self,
         model: &Model,
         inputs: &Inputs,
         q: &SystemQuantities,
-        w_motor: f64,
+        work: f64,
     ) -> [Option<Drift>; 2] {
-        let balance = q.energy() - w_motor;
-        self.start(model, q, w_motor);
-        if any_load(inputs) {
+        let balance = q.energy() - work;
+        self.start(model, q, work);
+        if inputs.any_external_load() {
             self.h.on = false;
-            self.e.on = false;
         }
         if inputs.tau.iter().any(|&t| t != 0.0) {
             self.e.on = false;
@@ -132,7 +128,7 @@ impl DriftMonitor {
             .scale
             .max(self.balance0.abs())
             .max(q.kinetic.abs())
-            .max(w_motor.abs());
+            .max(work.abs());
         let dh = (q.h_N - self.h0).norm();
         let de = (balance - self.balance0).abs();
         let drift = |what, w: &mut Watch, d: f64| {

@@ -121,4 +121,7 @@ impl Formulation for Engine {
     fn motion(&self, model: &Model, x: &[f64], out: &mut Motion) {
         dispatch!(self, w => w.motion(model, x, out))
     }
+    fn external_power(&self) -> f64 {
+        dispatch!(self, w => w.external_power())
+    }
 }

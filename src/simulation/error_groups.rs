@@ -5,7 +5,8 @@ use crate::integrate::weights::{ErrorWeights, StateGroup};
 use crate::model::Model;
 use crate::system::StateLayout;
 
-/// The group of each component of `x = [q | u | γ | γ̇ | Ω | W_motor]`.
+/// The group of each component of `x = [q | u | γ | γ̇ | Ω | W_motor | W_ext]`
+/// (the two works are diagnostics, not controlled).
 pub fn groups(model: &Model) -> Vec<StateGroup> {
     let l = StateLayout::of(model);
     let mut g = vec![StateGroup::HingeCoordinate; l.len()];
@@ -27,6 +28,7 @@ pub fn groups(model: &Model) -> Vec<StateGroup> {
     g[l.gamma_dot()].fill(StateGroup::GimbalRate);
     g[l.omega()].fill(StateGroup::WheelSpeed);
     g[l.w_motor()] = StateGroup::MotorWork;
+    g[l.w_ext()] = StateGroup::MotorWork;
     g
 }
 
@@ -40,7 +42,7 @@ mod tests {
     use super::*;
 
     /// The built-in bus: its state `[r (3) | quaternion (4) | u (6) | γ (4)
-    /// | γ̇ (4) | Ω (4) | W_motor]` falls into the documented groups
+    /// | γ̇ (4) | Ω (4) | W_motor | W_ext]` falls into the documented groups
     /// (docs/solvers.md §3), and a gimbal at 0 rad is held to `rtol` per
     /// radian while a wheel at 600 rad/s is held relative to its speed.
     #[test]
@@ -55,7 +57,7 @@ mod tests {
             .chain([GimbalAngle; 4])
             .chain([GimbalRate; 4])
             .chain([WheelSpeed; 4])
-            .chain([MotorWork])
+            .chain([MotorWork, MotorWork])
             .collect();
         assert_eq!(g, want);
         let w = weights(&m);

@@ -557,7 +557,7 @@ impl Simulation {
     /// exceeds [`DRIFT_FAILURE`]. Call it at every output.
     pub fn check_drift(&mut self) -> Result<[Option<Drift>; 2], SimError> {
         let q = *self.evaluate()?.quantities();
-        let w = self.state.x[self.layout().w_motor()];
+        let w = self.layout().work_done(&self.state.x);
         let seen = self.drift.observe(&self.model, &self.inputs, &q, w);
         let mut new = [None, None];
         for (k, d) in seen.into_iter().enumerate() {
@@ -604,7 +604,7 @@ impl Simulation {
                 let error = DynamicsError::Overflow;
                 return Err(SimError::Evaluation { t, error });
             }
-            let w = x[self.engine.layout().w_motor()];
+            let w = self.engine.layout().work_done(x);
             self.drift.start(model, &self.quantities, w);
             self.evaluated = true;
         }

@@ -76,6 +76,7 @@ impl<'a> Outputs<'a> {
             Var::SysV => q.potential,
             Var::SysE => q.energy(),
             Var::SysWMotor => x[l.w_motor()],
+            Var::SysWExt => x[l.w_ext()],
             Var::SysQuatNormDrift => out.quat_norm_drift(),
             Var::ModalEta(j, mo) => x[flex(m, j).q_offset + mo],
             Var::ModalEtaDot(j, mo) => x[l.nq + flex(m, j).u_offset + mo],

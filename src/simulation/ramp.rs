@@ -25,6 +25,8 @@ fn values(w: &Inputs) -> impl Iterator<Item = &f64> {
         .chain(&w.tau)
         .chain(w.f_ext.iter().flat_map(|v| v.iter()))
         .chain(w.t_ext.iter().flat_map(|v| v.iter()))
+        .chain(w.load_f.iter().flat_map(|v| v.iter()))
+        .chain(w.load_t.iter().flat_map(|v| v.iter()))
 }
 
 fn values_mut(w: &mut Inputs) -> impl Iterator<Item = &mut f64> {
@@ -37,6 +39,8 @@ fn values_mut(w: &mut Inputs) -> impl Iterator<Item = &mut f64> {
         .chain(w.tau.iter_mut())
         .chain(w.f_ext.iter_mut().flat_map(|v| v.iter_mut()))
         .chain(w.t_ext.iter_mut().flat_map(|v| v.iter_mut()))
+        .chain(w.load_f.iter_mut().flat_map(|v| v.iter_mut()))
+        .chain(w.load_t.iter_mut().flat_map(|v| v.iter_mut()))
 }
 
 impl InputRamp {

@@ -32,6 +32,16 @@ fn input_arrays(i: &Inputs) -> [&Vec<f64>; 6] {
     ]
 }
 
+/// The vector inputs in serialized order: origin forces and torques, then
+/// the point loads' forces and torques.
+fn vector_inputs(i: &Inputs) -> impl Iterator<Item = &nalgebra::Vector3<f64>> {
+    i.f_ext
+        .iter()
+        .chain(&i.t_ext)
+        .chain(&i.load_f)
+        .chain(&i.load_t)
+}
+
 impl Snapshot {
     /// Serialises to bytes: magic, lengths, then little-endian `f64`s.
     pub fn to_bytes(&self) -> Vec<u8> {
@@ -41,7 +51,7 @@ impl Snapshot {
         for a in input_arrays(&self.inputs) {
             v.extend_from_slice(a);
         }
-        for f in self.inputs.f_ext.iter().chain(self.inputs.t_ext.iter()) {
+        for f in vector_inputs(&self.inputs) {
             v.extend_from_slice(f.as_slice());
         }
         v.push(if self.inputs_pending { 1.0 } else { 0.0 });
@@ -95,7 +105,8 @@ impl Snapshot {
         ] {
             fill(a);
         }
-        for f in i.f_ext.iter_mut().chain(i.t_ext.iter_mut()) {
+        let loads = i.f_ext.iter_mut().chain(i.t_ext.iter_mut());
+        for f in loads.chain(i.load_f.iter_mut()).chain(i.load_t.iter_mut()) {
             let mut v = [0.0; 3];
             fill(&mut v);
             *f = Vector3::from(v);
@@ -127,7 +138,7 @@ impl Snapshot {
         {
             return Err(format!("state entry {k} is not finite ({x})"));
         }
-        let loads = self.inputs.f_ext.iter().chain(&self.inputs.t_ext);
+        let loads = vector_inputs(&self.inputs);
         let inputs = input_arrays(&self.inputs)
             .into_iter()
             .flatten()

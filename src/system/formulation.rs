@@ -40,6 +40,11 @@ pub trait Formulation {
     /// The motion of every body and device frame at the state of the last
     /// [`Formulation::accelerations`] call, and the motor torques, into `out`.
     fn motion(&self, model: &Model, x: &[f64], out: &mut Motion);
+
+    /// The power of the external loads (origin and point loads) at the
+    /// state and inputs of the last [`Formulation::accelerations`] call,
+    /// `Ẇ_ext` (docs/derivation.md (14.5)).
+    fn external_power(&self) -> f64;
 }
 
 /// State derivative `ẋ = f(x, inputs)` of any formulation, eq. (7.3).
@@ -64,5 +69,6 @@ pub fn derivative<F: Formulation + ?Sized>(
         },
         dx,
     );
+    dx[f.layout().w_ext()] = f.external_power();
     Ok(())
 }

@@ -2,7 +2,7 @@
 //! apart from the immutable model and the scratch workspace).
 //!
 //! Layout of `x` (docs/derivation.md §2):
-//! `[q (nq) | u (nu) | γ (nd) | γ̇ (nd) | Ω (nd) | W_motor (1)]`.
+//! `[q (nq) | u (nu) | γ (nd) | γ̇ (nd) | Ω (nd) | W_motor (1) | W_ext (1)]`.
 
 use crate::hinge::coordinate_rates;
 use crate::model::Model;
@@ -45,8 +45,17 @@ impl StateLayout {
     pub fn w_motor(&self) -> usize {
         self.nq + self.nu + 3 * self.nd
     }
+    /// Work of the external loads (origin and point loads), eq. (12.5).
+    pub fn w_ext(&self) -> usize {
+        self.w_motor() + 1
+    }
+    /// `W_motor + W_ext` of state `x`: what `E` gains by work, so that
+    /// `E − W_motor − W_ext` is conserved (eq. (12.5)).
+    pub fn work_done(&self, x: &[f64]) -> f64 {
+        x[self.w_motor()] + x[self.w_ext()]
+    }
     pub fn len(&self) -> usize {
-        self.nq + self.nu + 3 * self.nd + 1
+        self.nq + self.nu + 3 * self.nd + 2
     }
     pub fn is_empty(&self) -> bool {
         false
@@ -113,6 +122,10 @@ pub struct Inputs {
     pub f_ext: Vec<Vector3<f64>>,
     /// External torque on each body, body frame [N m].
     pub t_ext: Vec<Vector3<f64>>,
+    /// Force at each load point (`LoadPoint::index`), in the load's frame [N].
+    pub load_f: Vec<Vector3<f64>>,
+    /// Torque at each load point, in the load's frame [N m].
+    pub load_t: Vec<Vector3<f64>>,
 }
 
 impl Inputs {
@@ -129,6 +142,8 @@ impl Inputs {
             tau: vec![0.0; model.nu],
             f_ext: vec![Vector3::zeros(); model.bodies.len()],
             t_ext: vec![Vector3::zeros(); model.bodies.len()],
+            load_f: vec![Vector3::zeros(); model.n_loads()],
+            load_t: vec![Vector3::zeros(); model.n_loads()],
         }
     }
 
@@ -142,6 +157,19 @@ impl Inputs {
         self.tau.copy_from_slice(&other.tau);
         self.f_ext.copy_from_slice(&other.f_ext);
         self.t_ext.copy_from_slice(&other.t_ext);
+        self.load_f.copy_from_slice(&other.load_f);
+        self.load_t.copy_from_slice(&other.load_t);
+    }
+
+    /// Whether an external load acts (origin or point load non-zero).
+    pub fn any_external_load(&self) -> bool {
+        let z = Vector3::zeros();
+        self.f_ext
+            .iter()
+            .chain(&self.t_ext)
+            .chain(&self.load_f)
+            .chain(&self.load_t)
+            .any(|v| v != &z)
     }
 }
 

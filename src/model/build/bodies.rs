@@ -8,6 +8,7 @@ use super::super::flex_build::build_flex;
 use super::super::schema::{BodySpec, ModelFile};
 use super::fields::{inertia_tensor, positive_finite};
 use super::joints::{attach_to_parent_node, build_joint};
+use super::loads::build_loads;
 use super::{Body, Device};
 use crate::flex::body::FlexBody;
 use nalgebra::{Matrix3, Vector3};
@@ -66,8 +67,10 @@ pub(super) fn build_bodies(
             devices: Vec::new(),
             file_index: old,
             joint,
+            loads: Vec::new(),
             flex,
         };
+        body.loads = build_loads(&p, b, body.flex.as_ref())?;
         add_devices(&mut body, bodies.len(), b, i_c, devices);
         nq += body.joint.nq;
         nu += body.joint.nu;

@@ -8,12 +8,13 @@ mod bodies;
 mod devices;
 mod fields;
 mod joints;
+mod loads;
 mod settings;
 mod topology;
 
 use super::error::ModelError;
 use super::schema::{
-    DeviceKind, DriveMode, JointKind, ModelFile, ServoSpec, SimulationSpec, SolverSpec,
+    DeviceKind, DriveMode, JointKind, LoadFrame, ModelFile, ServoSpec, SimulationSpec, SolverSpec,
 };
 use crate::flex::body::FlexBody;
 use crate::math::rotation::Quat;
@@ -110,6 +111,29 @@ pub struct Body {
     pub file_index: usize,
     /// Modal data; `None` for a rigid body.
     pub flex: Option<FlexBody>,
+    /// Points where input forces and torques act.
+    pub loads: Vec<LoadPoint>,
+}
+
+/// Where a point load acts on its body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LoadSite {
+    /// Node `k` of the flexible body: its deformed position and frame.
+    Node(usize),
+    /// A point of a rigid body, body frame.
+    Point(Vector3<f64>),
+}
+
+/// An input force `F` and torque `T` acting at one point of a body
+/// (docs/derivation.md §12).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadPoint {
+    pub name: String,
+    /// Index into `Inputs::load_f` and `Inputs::load_t` (the model's load
+    /// points counted in body order).
+    pub index: usize,
+    pub site: LoadSite,
+    pub frame: LoadFrame,
 }
 
 /// How one motor channel of a device (gimbal or wheel) is driven.
@@ -190,6 +214,11 @@ impl Model {
         self.devices.len()
     }
 
+    /// Number of load points of all bodies (the length of `Inputs::load_f`).
+    pub fn n_loads(&self) -> usize {
+        self.bodies.iter().map(|b| b.loads.len()).sum()
+    }
+
     pub fn body_index(&self, name: &str) -> Option<usize> {
         self.bodies.iter().position(|b| b.name == name)
     }
@@ -220,6 +249,7 @@ fn build(spec: &ModelFile) -> Result<Model, ModelError> {
         bodies::build_bodies(spec, &order, &new_index, &mut flex_of, &devices)?;
     let (nq, nu) = bodies::number_modal_coordinates(&mut bodies, nq, nu);
     bodies::fill_supports(&mut bodies);
+    loads::number_loads(&mut bodies)?;
     Ok(Model {
         name: spec.name.clone(),
         description: spec.description.clone(),
