@@ -135,3 +135,48 @@ fn recursive_derivative_does_not_allocate() {
         }
     }
 }
+
+/// Point loads on rigid points and flexible nodes, in both frames, with
+/// every load non-zero: neither formulation's derivative allocates.
+#[test]
+fn point_loads_do_not_allocate() {
+    use gyroflex::dynamics;
+    use gyroflex::model::schema::{LoadFrame, LoadSpec};
+    use gyroflex::recursive;
+    use gyroflex::system::{Formulation, Inputs, State};
+    let mut s = spec_named("tree8_flexible");
+    let load = |name: &str, node: Option<&str>, frame| LoadSpec {
+        name: name.into(),
+        node: node.map(Into::into),
+        position: node.is_none().then_some([0.1, 0.2, 0.3]),
+        frame,
+    };
+    s.bodies[0].loads = vec![load("p", None, LoadFrame::Inertial)];
+    s.bodies[1].loads = vec![
+        load("tip", Some("tip"), LoadFrame::Body),
+        load("n1", Some("n1"), LoadFrame::Inertial),
+    ];
+    let m = build(&s);
+    let mut inputs = Inputs::new(&m);
+    for (k, f) in inputs
+        .load_f
+        .iter_mut()
+        .chain(inputs.load_t.iter_mut())
+        .enumerate()
+    {
+        *f = nalgebra::Vector3::new(1.0, -2.0, 0.5) * (k as f64 + 1.0);
+    }
+    let x = State::initial(&m).x;
+    let mut dx = vec![0.0; x.len()];
+    let mut engines: Vec<Box<dyn Formulation>> = vec![
+        Box::new(dynamics::Workspace::new(&m)),
+        Box::new(recursive::Workspace::new(&m)),
+    ];
+    for ws in engines.iter_mut() {
+        let n = allocations(|| {
+            derivative(ws.as_mut(), &m, &inputs, &x, &mut dx).unwrap();
+        });
+        assert_eq!(n, 0, "point loads: derivative allocated");
+        assert!(dx.iter().all(|v| v.is_finite()));
+    }
+}

@@ -116,7 +116,8 @@ pub fn check_supported(model: &Model) -> Result<(), Unsupported> {
         check_device(model, d)?;
     }
     let l = StateLayout::of(model);
-    let expected = mq + mu + 3 * devices.len() + 1;
+    // …, γ, γ̇, Ω per device, then W_motor and W_ext.
+    let expected = mq + mu + 3 * devices.len() + 2;
     if l.len() != expected {
         return refuse(format!(
             "the state has {} entries, bodies, modes and devices account for {expected}",
