@@ -315,10 +315,10 @@ fn spacecraft_with_flexible_arrays_and_vscmgs_matches_the_linear_equations() {
     let (nu, nd) = (l.nu, l.nd);
     let minv = gm.m.clone().try_inverse().unwrap();
     let gd = &gm.g + &gm.d;
-    // Tangent state order: [δ (nu) | u (nu) | γ | γ̇ | Ω | W_motor].
-    assert_eq!(ss.state_labels.len(), 2 * nu + 3 * nd + 1);
+    // Tangent state order: [δ (nu) | u (nu) | γ | γ̇ | Ω | W_motor | W_ext].
+    assert_eq!(ss.state_labels.len(), 2 * nu + 3 * nd + 2);
     let (o_u, o_g, o_gd, o_om) = (nu, 2 * nu, 2 * nu + nd, 2 * nu + 2 * nd);
-    let n = o_om + nd; // without W_motor
+    let n = o_om + nd; // without W_motor, W_ext
     let mut a = DMatrix::zeros(n, n);
     for i in 0..nu {
         a[(i, o_u + i)] = 1.0;

@@ -208,7 +208,7 @@ fn body_forces(model: &Model, ws: &mut Workspace, j: usize, x: &[f64], load: Loa
         flexible_body(fb, &mut ws.flex[fi], b, &g_B, eta, eta_d, inputs.is_some());
     }
     if let Some(inp) = inputs {
-        // Point loads and the external loads' power, eq. (R24)–(R25).
+        // Point loads and the external loads' power, eq. (R27)–(R28).
         super::point_loads::add_point_loads(model, ws, j, x, inp);
     }
 }

@@ -1,8 +1,8 @@
 //! Point loads in the recursion (docs/recursive.md §10): a force and
 //! torque at a point of a rigid body or a node of a flexible body become a
 //! spatial force at the body origin and, on a flexible body, modal forces
-//! through the node's shape columns, eq. (R24); their power and the origin
-//! loads' is `Ẇ_ext`, eq. (R25).
+//! through the node's shape columns, eq. (R27); their power and the origin
+//! loads' is `Ẇ_ext`, eq. (R28).
 
 use super::flex::node_motion;
 use super::spatial::{ang, join};
@@ -13,7 +13,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 
 /// Spatial velocity `[ω; v_B]` of body `j` in its frame (its parent's
 /// done), as observe.rs reads it off the passes' transforms: `V = X V_P +
-/// S u + Σ N_c,m η̇_m` (eq. (R3), (R21)).
+/// S u + Σ N_c,m η̇_m` (eq. (R26)).
 fn body_velocity(model: &Model, ws: &Workspace, j: usize, x: &[f64]) -> Vector6<f64> {
     let l = ws.layout;
     let body = &model.bodies[j];
@@ -54,8 +54,8 @@ fn in_body(
 /// Body `j`'s external loads under `inputs`: stores its spatial velocity,
 /// subtracts the point loads' spatial force `[ρ × F + T; F]` from its bias
 /// `p` and adds their modal forces `ρ_,m·F + N_ω,m·T` to `Q_η` (eq.
-/// (R24)), and adds the power of its point and origin loads to
-/// `ws.ext_power` (eq. (R25)). Call after the body's own bias forces.
+/// (R27)), and adds the power of its point and origin loads to
+/// `ws.ext_power` (eq. (R28)). Call after the body's own bias forces.
 pub(super) fn add_point_loads(
     model: &Model,
     ws: &mut Workspace,

@@ -177,7 +177,7 @@ pub struct Workspace {
     pub(super) dev_cols: Vec<Vec<Vector3<f64>>>,
     /// The state with every speed zero, for the impulse solve (eq. (7.4)).
     pub(super) x_still: Vec<f64>,
-    /// Power of the external loads at the last solve, eq. (R25).
+    /// Power of the external loads at the last solve, eq. (R28).
     pub(super) ext_power: f64,
 }
 
