@@ -2,7 +2,7 @@
 //! model. The CSV header of `simulate`, the FMU's value references and its
 //! `modelDescription.xml` all come from it.
 
-use crate::model::{Channel, JointKind, Model};
+use crate::model::{Channel, JointKind, LoadFrame, LoadSite, Model};
 use crate::system::Inputs;
 
 /// FMI causality of a variable.
@@ -296,7 +296,7 @@ const EXTERNAL: [Entry; 2] = [
 ];
 
 /// Per load point of a body (`{node}` is the load's name, `{frame}` its
-/// frame's word).
+/// frame: `body`, `node` (body-fixed on a flexible node) or `inertial`).
 #[rustfmt::skip]
 const LOAD_POINT: [Entry; 2] = [
     entry("{n}.{node}.F[{i}]", |l, _, i| Var::LoadForce(l, i), Input, Same("N", 3),
@@ -450,10 +450,15 @@ impl VariableTable {
                 push(&mut v, &EXTERNAL, body);
             }
             for l in &b.loads {
+                // A body-fixed load on a node turns with the node's frame.
+                let frame = match (l.frame, l.site) {
+                    (LoadFrame::Body, LoadSite::Node(_)) => "node",
+                    (f, _) => f.name(),
+                };
                 let point = Object {
                     index: l.index,
                     node: &l.name,
-                    frame: l.frame.name(),
+                    frame,
                     ..body
                 };
                 push(&mut v, &LOAD_POINT, point);

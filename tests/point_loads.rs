@@ -561,7 +561,7 @@ fn the_loads_are_fmu_inputs_and_w_ext_an_output() {
     }
     assert!(t.variables[t.find("beam.tip.F[1]").unwrap()]
         .description
-        .contains("body-frame x"));
+        .contains("node-frame x"));
     assert!(t.variables[t.find("bus.thruster.F[1]").unwrap()]
         .description
         .contains("inertial-frame x"));
