@@ -77,6 +77,8 @@ pub fn check_supported(model: &Model) -> Result<(), Unsupported> {
             devices: _,
             file_index: _,
             flex: _,
+            // Point loads act through the spatial force and modal rows.
+            loads: _,
         } = b;
         if parent.is_some_and(|p| p >= j) {
             return refuse(format!("body {name} is numbered before its parent"));
@@ -114,7 +116,8 @@ pub fn check_supported(model: &Model) -> Result<(), Unsupported> {
         check_device(model, d)?;
     }
     let l = StateLayout::of(model);
-    let expected = mq + mu + 3 * devices.len() + 1;
+    // …, γ, γ̇, Ω per device, then W_motor and W_ext.
+    let expected = mq + mu + 3 * devices.len() + 2;
     if l.len() != expected {
         return refuse(format!(
             "the state has {} entries, bodies, modes and devices account for {expected}",
