@@ -6,21 +6,36 @@
 
 use gyroflex_fmu::instance::{Instance, Logger};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+// Counted per thread: the test harness's own thread allocates while the
+// test runs (which made a shared counter report a few allocations in about
+// one run in three).
+thread_local! {
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: the allocator also runs while thread-locals are torn down.
+    let _ = ALLOCS.try_with(|n| n.set(n.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCS.with(|n| n.get())
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.alloc(l)
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
         System.dealloc(p, l)
     }
     unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.realloc(p, l, n)
     }
 }
@@ -58,7 +73,7 @@ fn do_step_get_real_and_derivatives_allocate_nothing_after_initialization() {
         let h = 0.01;
         // One step first: lazily sized buffers of the integrator settle.
         inst.do_step(0.0, h).unwrap();
-        let before = ALLOCS.load(Ordering::SeqCst);
+        let before = allocations();
         assert!(before > 0, "the counting allocator is in use");
         for k in 1..20 {
             inst.set_real(&inputs, &vals).unwrap();
@@ -71,7 +86,7 @@ fn do_step_get_real_and_derivatives_allocate_nothing_after_initialization() {
             inst.output_derivatives(&vrs, &out_orders, &mut out)
                 .unwrap();
         }
-        let n = ALLOCS.load(Ordering::SeqCst) - before;
+        let n = allocations() - before;
         assert_eq!(
             n,
             0,
