@@ -46,16 +46,18 @@ fn tree8(drive: DriveMode) -> Model {
 
 /// Random state (`common::random_state`, wheel speeds up to ±500 rad/s) with
 /// the gimbal rates of locked gimbals set to 0, as the model requires. Modal
-/// coordinates are scaled to [−0.2, 0.2] (mass-normalised beam modes: elastic
-/// displacements up to ~0.1 m and rotations up to ~0.2 rad, large enough for
-/// the foreshortening and the Cayley rotation to matter); modal rates stay in
-/// [−1, 1].
+/// coordinates are scaled to [−0.05, 0.05] (mass-normalised beam modes:
+/// elastic displacements up to ~0.03 m and rotations up to ~0.05 rad, large
+/// enough for the foreshortening and the Cayley rotation to matter at 1e-11,
+/// and within the validity of the consistent stiffening, whose second-order
+/// mass matrix (docs/derivation.md (10.13)) is positive definite only for
+/// small slopes); modal rates stay in [−1, 1].
 fn state(m: &Model, rng: &mut Rng) -> Vec<f64> {
     let mut x = random_state(m, rng, 500.0);
     for b in &m.bodies {
         if let Some(f) = &b.flex {
             for v in &mut x[f.q_offset..f.q_offset + f.n_modes] {
-                *v *= 0.2;
+                *v *= 0.05;
             }
         }
     }

@@ -54,29 +54,46 @@ pub fn add_flexible_terms(model: &Model, ws: &mut Workspace, x: &[f64], j: usize
         }
     }
     for p in &f.particles {
-        // ρ = C (p + Φη − ½ηᵀGη x̂), ρ̇_el, ρ̈_el at η̈ = 0 (eq. (10.1), (10.9)).
-        let (rho, vel, el_bias) = f.point_motion(&p.r_PB_B, &p.phi, p.fs.as_ref(), eta, eta_d);
-        let (rho, vel, el_bias) = (c * rho, c * vel, c * el_bias);
+        // ρ = C (p + Φη), ρ̇_el = C Φη̇ (eq. (10.1)); the foreshortening
+        // δρ = C (−s x̂) enters only through the second-order cross terms of
+        // the consistent stiffening, eq. (10.10)–(10.11): with P = C p,
+        //   s += m δρ,   J += m (2 (P·δρ) 1 − δρ Pᵀ − P δρᵀ),
+        //   F += −m a_D,  T += P × (−m a_D) + δρ × m (g − a_R),
+        //   A_m += m V_D,m,  B_m += m P × V_D,m,  Q_m += V_D,m·m (g − a_R),
+        // a_R the undeformed point's, a_D the foreshortening's acceleration.
+        let (rho, vel) = FlexBody::linear_motion(&p.r_PB_B, &p.phi, eta, eta_d);
+        let (rho, vel) = (c * rho, c * vel);
+        let fsh = f.particle_foreshortening(p, eta, eta_d);
+        let (p_n, d_n) = (c * p.r_PB_B, c * fsh.disp);
         let pm = p.mass;
-        let acc = bk.a_bias_B_N
-            + bk.alpha_bias_B_N.cross(&rho)
-            + w.cross(&w.cross(&rho))
-            + 2.0 * w.cross(&vel)
-            + el_bias;
+        let frame_acc =
+            |r: &Vector3<f64>| bk.a_bias_B_N + bk.alpha_bias_B_N.cross(r) + w.cross(&w.cross(r));
+        let acc = frame_acc(&rho) + 2.0 * w.cross(&vel);
         let force = (g - acc) * pm;
+        let force_r = (g - frame_acc(&p_n)) * pm;
+        let acc_d = bk.alpha_bias_B_N.cross(&d_n)
+            + w.cross(&w.cross(&d_n))
+            + 2.0 * w.cross(&(c * fsh.rate))
+            + c * fsh.bias;
+        let force_d = -acc_d * pm;
         msum += pm;
-        s1 += rho * pm;
+        s1 += (rho + d_n) * pm;
         jm += (Matrix3::identity() * rho.norm_squared() - rho * rho.transpose()) * pm;
-        fsum += force;
-        tsum += rho.cross(&force);
+        jm += (Matrix3::identity() * (2.0 * p_n.dot(&d_n))
+            - d_n * p_n.transpose()
+            - p_n * d_n.transpose())
+            * pm;
+        fsum += force + force_d;
+        tsum += rho.cross(&force) + p_n.cross(&force_d) + d_n.cross(&force_r);
         for m in 0..nm {
-            ws.modal_shape[m] = c * f.point_shape(&p.phi, p.fs.as_ref(), eta, m);
+            ws.modal_shape[m] = c * p.phi[m];
         }
         for m in 0..nm {
             let sh = ws.modal_shape[m];
-            ws.modal_a[m] += sh * pm;
-            ws.modal_b[m] += rho.cross(&sh) * pm;
-            ws.modal_q[m] += sh.dot(&force);
+            let vd = c * f.particle_foreshortening_column(p, eta, m);
+            ws.modal_a[m] += (sh + vd) * pm;
+            ws.modal_b[m] += (rho.cross(&sh) + p_n.cross(&vd)) * pm;
+            ws.modal_q[m] += sh.dot(&force) + vd.dot(&force_r);
             for n in 0..=m {
                 ws.modal_mm[m * nm + n] += pm * sh.dot(&ws.modal_shape[n]);
             }

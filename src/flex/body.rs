@@ -14,6 +14,7 @@
 
 use super::beam::{beam_fe, element_at, family_modes, shape_matrix, BeamFe, BeamModes, BeamSpec};
 use super::invariants::ModalInvariants;
+use super::stiffening::{foreshortening, foreshortening_column, Foreshortening};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// A mass point of a flexible body.
@@ -223,6 +224,55 @@ impl FlexBody {
             bias -= self.fs_axis * edged;
         }
         (rho, vel, bias)
+    }
+
+    /// Body-frame offset `p + Φη` and elastic velocity `Φη̇` of a particle
+    /// without its foreshortening (eq. (10.1)); the consistent stiffening
+    /// adds [`FlexBody::particle_foreshortening`] (eq. (10.10)).
+    #[inline]
+    pub fn linear_motion(
+        p0: &Vector3<f64>,
+        phi: &[Vector3<f64>],
+        eta: &[f64],
+        eta_d: &[f64],
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let mut rho = *p0;
+        let mut vel = Vector3::zeros();
+        for m in 0..eta.len() {
+            rho += phi[m] * eta[m];
+            vel += phi[m] * eta_d[m];
+        }
+        (rho, vel)
+    }
+
+    /// The foreshortening of particle `p` (eq. (10.9)), zero without
+    /// stiffening or without a foreshortening matrix.
+    #[inline]
+    pub fn particle_foreshortening(
+        &self,
+        p: &Particle,
+        eta: &[f64],
+        eta_d: &[f64],
+    ) -> Foreshortening {
+        match (self.geometric_stiffening, p.fs.as_ref()) {
+            (true, Some(g)) => foreshortening(&self.fs_axis, g, eta, eta_d),
+            _ => Foreshortening::NONE,
+        }
+    }
+
+    /// `∂δρ/∂η_m = −(Gη)_m x̂` of particle `p` (eq. (10.11)), zero without
+    /// stiffening.
+    #[inline]
+    pub fn particle_foreshortening_column(
+        &self,
+        p: &Particle,
+        eta: &[f64],
+        m: usize,
+    ) -> Vector3<f64> {
+        match (self.geometric_stiffening, p.fs.as_ref()) {
+            (true, Some(g)) => foreshortening_column(&self.fs_axis, g, eta, m),
+            _ => Vector3::zeros(),
+        }
     }
 
     /// Body-frame offset `ρ = p + Φη − ½ (ηᵀGη) x̂` of a point alone

@@ -5,3 +5,4 @@ pub mod beam;
 pub mod body;
 pub mod invariants;
 pub mod particle_invariants;
+pub mod stiffening;

@@ -2,7 +2,6 @@
 //! and rotary-inertia terms and modal blocks (eq. (R17)–(R19)), and the
 //! condensation of its modal accelerations (eq. (R20)).
 
-use super::flex::point_kinematics;
 use super::spatial::{join, skew};
 use super::workspace::{BodyScratch, FlexScratch};
 use crate::flex::body::FlexBody;
@@ -37,27 +36,34 @@ pub(super) fn flexible_body(
     let mut pn = Vector3::zeros();
     let mut pf = Vector3::zeros();
     for p in &f.particles {
-        let (rho, vel, beta) = point_kinematics(
-            f,
-            &p.r_PB_B,
-            &p.phi,
-            p.fs.as_ref(),
-            eta,
-            eta_d,
-            &mut fs.shape,
-        );
+        // Linear particle kinematics plus the consistent stiffening's
+        // second-order cross terms, eq. (10.10)–(10.11): the undeformed
+        // point `P` (map J_R = [−P̃ 1 0]) and the foreshortening `D`
+        // (J_D = [−D̃ 0 V_D]) add J_RᵀJ_D + J_DᵀJ_R to the gains and
+        // J_Rᵀb_D + J_Dᵀb_R to the bias.
+        let (rho, vel) = FlexBody::linear_motion(&p.r_PB_B, &p.phi, eta, eta_d);
+        let fsh = f.particle_foreshortening(p, eta, eta_d);
+        let (p0, d) = (p.r_PB_B, fsh.disp);
         let pm = p.mass;
-        // Velocity-product acceleration less gravity, eq. (R17).
-        let bk = w.cross(&w.cross(&rho)) + w.cross(&vel) * 2.0 + beta - g_B;
+        // Velocity-product accelerations less gravity, eq. (R17).
+        let bk = w.cross(&w.cross(&rho)) + w.cross(&vel) * 2.0 - g_B;
+        let b_r = w.cross(&w.cross(&p0)) - g_B;
+        let b_d = w.cross(&w.cross(&d)) + w.cross(&fsh.rate) * 2.0 + fsh.bias;
         msum += pm;
-        s1 += rho * pm;
+        s1 += (rho + d) * pm;
         jm += (Matrix3::identity() * rho.norm_squared() - rho * rho.transpose()) * pm;
-        pn += rho.cross(&bk) * pm;
-        pf += bk * pm;
+        jm += (Matrix3::identity() * (2.0 * p0.dot(&d)) - d * p0.transpose() - p0 * d.transpose())
+            * pm;
+        pn += (rho.cross(&bk) + p0.cross(&b_d) + d.cross(&b_r)) * pm;
+        pf += (bk + b_d) * pm;
+        for m in 0..nm {
+            fs.shape[m] = p.phi[m];
+        }
         for m in 0..nm {
             let sh = fs.shape[m];
-            fs.bm[m] += join(&rho.cross(&sh), &sh) * pm;
-            fs.pe[m] += sh.dot(&bk) * pm;
+            let vd = f.particle_foreshortening_column(p, eta, m);
+            fs.bm[m] += join(&(rho.cross(&sh) + p0.cross(&vd)), &(sh + vd)) * pm;
+            fs.pe[m] += (sh.dot(&bk) + vd.dot(&b_r)) * pm;
             for n in 0..=m {
                 fs.c[(n, m)] += sh.dot(&fs.shape[n]) * pm;
             }

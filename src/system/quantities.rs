@@ -57,34 +57,59 @@ fn sid_bodies<'a>(
     })
 }
 
-/// Visits every mass point once, `visit(m, r, v)` in N: the rigid part of
-/// each body at its centre of mass, and the particles of flexible bodies
-/// (eq. (10.1)).
+/// A mass point in N: position and velocity, and for a stiffened beam
+/// particle its undeformed point `R`, `Ṙ` and foreshortening `D`, `Ḋ`
+/// (docs/derivation.md eq. (10.10)), zero otherwise.
+struct MassPoint {
+    m: f64,
+    r: Vector3<f64>,
+    v: Vector3<f64>,
+    r0: Vector3<f64>,
+    v0: Vector3<f64>,
+    d: Vector3<f64>,
+    d_dot: Vector3<f64>,
+}
+
+/// Visits every mass point once: the rigid part of each body at its centre
+/// of mass, and the particles of flexible bodies (eq. (10.1), (10.10)).
 fn mass_points(
     model: &Model,
     motion: &Motion,
     x: &[f64],
     nq: usize,
-    visit: &mut dyn FnMut(f64, Vector3<f64>, Vector3<f64>),
+    visit: &mut dyn FnMut(&MassPoint),
 ) {
+    let zero = Vector3::zeros();
     for (j, b) in model.bodies.iter().enumerate() {
         let bk = &motion.bodies[j];
         if b.mass > 0.0 {
             let rho_c = bk.C_N_B * b.r_CB_B;
-            visit(
-                b.mass,
-                bk.r_BN_N + rho_c,
-                bk.v_BN_N + bk.omega_BN_N.cross(&rho_c),
-            );
+            visit(&MassPoint {
+                m: b.mass,
+                r: bk.r_BN_N + rho_c,
+                v: bk.v_BN_N + bk.omega_BN_N.cross(&rho_c),
+                r0: zero,
+                v0: zero,
+                d: zero,
+                d_dot: zero,
+            });
         }
         if let Some(fb) = &b.flex {
             let (eta, eta_d) = modal(fb, x, nq);
+            let (c, w) = (bk.C_N_B, bk.omega_BN_N);
             for pt in &fb.particles {
-                let (rho, vel, _) =
-                    fb.point_motion(&pt.r_PB_B, &pt.phi, pt.fs.as_ref(), eta, eta_d);
-                let rho = bk.C_N_B * rho;
-                let v = bk.v_BN_N + bk.omega_BN_N.cross(&rho) + bk.C_N_B * vel;
-                visit(pt.mass, bk.r_BN_N + rho, v);
+                let (rho, vel) = FlexBody::linear_motion(&pt.r_PB_B, &pt.phi, eta, eta_d);
+                let fsh = fb.particle_foreshortening(pt, eta, eta_d);
+                let (rho, p0, d) = (c * rho, c * pt.r_PB_B, c * fsh.disp);
+                visit(&MassPoint {
+                    m: pt.mass,
+                    r: bk.r_BN_N + rho,
+                    v: bk.v_BN_N + w.cross(&rho) + c * vel,
+                    r0: bk.r_BN_N + p0,
+                    v0: bk.v_BN_N + w.cross(&p0),
+                    d,
+                    d_dot: w.cross(&d) + c * fsh.rate,
+                });
             }
         }
     }
@@ -97,10 +122,12 @@ pub fn system_quantities(model: &Model, motion: &Motion, x: &[f64]) -> SystemQua
     let mut mass = 0.0;
     let mut first = Vector3::zeros();
     let mut p = Vector3::zeros();
-    mass_points(model, motion, x, l.nq, &mut |m, r, v| {
-        mass += m;
-        first += r * m;
-        p += v * m;
+    // The consistent stiffening's second-order terms (eq. (10.10)):
+    // Σ m r += m D, Σ m v += m Ḋ.
+    mass_points(model, motion, x, l.nq, &mut |pt| {
+        mass += pt.m;
+        first += (pt.r + pt.d) * pt.m;
+        p += (pt.v + pt.d_dot) * pt.m;
     });
     // SID bodies from their invariants (eq. (11.11)): Σ m = m,
     // Σ m r = m r_B + C s, Σ m v = m v_B + ω × C s + C ṡ.
@@ -120,10 +147,14 @@ pub fn system_quantities(model: &Model, motion: &Motion, x: &[f64]) -> SystemQua
         potential: 0.0,
     };
     let g = model.gravity;
-    mass_points(model, motion, x, l.nq, &mut |m, r, vel| {
-        q.h_N += (r - r_c).cross(&(vel - v_c)) * m;
-        q.kinetic += 0.5 * m * vel.norm_squared();
-        q.potential -= m * g.dot(&r);
+    // With the foreshortening D of a stiffened particle (eq. (10.10)):
+    // H += m ((R − r_c) × Ḋ + D × (Ṙ − v_c)), T += m Ṙ·Ḋ, V −= m g·D.
+    mass_points(model, motion, x, l.nq, &mut |pt| {
+        let m = pt.m;
+        q.h_N += (pt.r - r_c).cross(&(pt.v - v_c)) * m;
+        q.h_N += ((pt.r0 - r_c).cross(&pt.d_dot) + pt.d.cross(&(pt.v0 - v_c))) * m;
+        q.kinetic += 0.5 * m * pt.v.norm_squared() + m * pt.v0.dot(&pt.d_dot);
+        q.potential -= m * g.dot(&(pt.r + pt.d));
     });
     add_sid_bodies(model, motion, x, l, &mut q, v_c);
     add_rotary_and_elastic(model, motion, x, l, &mut q);
