@@ -5,6 +5,7 @@
 pub mod export;
 pub mod linearize;
 pub mod modes;
+pub mod moving_state;
 pub mod tracking;
 
 use crate::dynamics::{global_matrices, Workspace};

@@ -8,10 +8,11 @@
 //!
 //! `M` symmetric positive definite, `G` skew-symmetric (the wheels'
 //! gyroscopic coupling, linear in `Ω`), `D`, `K` the hinge and modal damping
-//! and stiffness. `Q_nl` is not linearized here: the frequencies are those
-//! of the gyroscopic system about a state at rest (apart from the wheels);
-//! about a rotating state the centrifugal and Coriolis terms of `Q_nl`
-//! would add to `K` and `G`.
+//! and stiffness, plus the linearized velocity- and state-dependent forces
+//! of [`super::moving_state`] (eq. (A.1): `K_v` with the centrifugal
+//! softening, geometric and gravity stiffness, `C_v` the Coriolis coupling),
+//! so that about a moving state (a spinning hub) the eigenvalues are those
+//! of `linearize`'s `A` (its `(δq, δu)` block).
 //!
 //! The quadratic problem is solved on its own frequency scale (docs/analysis.md
 //! §2.1): first the undamped problem `K φ = ω² M φ` (symmetric, Cholesky of
@@ -124,7 +125,10 @@ pub fn modal_analysis(model: &Model, x: &[f64]) -> Result<ModalAnalysis, String>
     let mut ws = Workspace::new(model);
     let gm = global_matrices(model, &mut ws, x, &Inputs::new(model)).map_err(|e| e.to_string())?;
     let labels = super::deflection_labels(model);
-    quadratic_modes(&gm.m, &(&gm.g + &gm.d), &gm.k, &labels)
+    // The velocity- and state-dependent forces linearized (eq. (A.1)).
+    let v = super::moving_state::velocity_terms(model, x, &gm)?;
+    let (c, k) = (&gm.g + &gm.d + &v.c, &gm.k + &v.k);
+    quadratic_modes(&gm.m, &c, &k, &labels)
 }
 
 /// Relative round-off of the symmetric and non-symmetric eigen-solves
@@ -150,8 +154,8 @@ fn undamped_basis(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<DMatrix<f64>, St
     Ok(phi)
 }
 
-/// Modes of `M ẍ + C ẋ + K x = 0` (`M` symmetric positive definite, `K`
-/// symmetric), named by `labels` (see the module documentation).
+/// Modes of `M ẍ + C ẋ + K x = 0` (`M` symmetric positive definite), named
+/// by `labels` (see the module documentation).
 pub fn quadratic_modes(
     m: &DMatrix<f64>,
     c: &DMatrix<f64>,
@@ -159,7 +163,9 @@ pub fn quadratic_modes(
     labels: &[String],
 ) -> Result<ModalAnalysis, String> {
     let n = m.nrows();
-    let phi = undamped_basis(m, k)?;
+    // The basis from K's symmetric part (K_v of a moving state need not be
+    // symmetric); the problem is transformed with it exactly.
+    let phi = undamped_basis(m, &((k + k.transpose()) * 0.5))?;
     // The problem in x = Φ ξ, exactly: M̃ ξ̈ + C̃ ξ̇ + K̃ ξ = 0.
     let (mt, ct, kt) = (
         phi.transpose() * m * &phi,

@@ -1,0 +1,161 @@
+//! Natural frequencies of a uniform cantilever spinning about an axis
+//! through its root (flapwise: bending along the spin axis; chordwise:
+//! bending in the plane of rotation), through `modes` about the steadily
+//! spinning state (docs/analysis.md §2, docs/derivation.md §10), at the
+//! nondimensional spin `λ = Ω √(ρA L⁴ / EI)` = 0 … 12.
+//!
+//! Reference, written here from the rotating Euler–Bernoulli equation and
+//! sharing no code with the engine: with `ξ = x/L` and `μ = ω √(ρA L⁴/EI)`,
+//!
+//! `w'''' − (λ²/2) ((1 − ξ²) w')' − μ² w = 0`   (flapwise),
+//!
+//! and the chordwise equation is the same with `μ²` replaced by `μ² + λ²`
+//! (the in-plane centrifugal softening `−ρA Ω² v`), so with equal bending
+//! stiffness in both planes `ω_c² = ω_f² − Ω²` (no Coriolis coupling: the
+//! axial family is left out, the beam inextensible). `ξ = 0` is an
+//! ordinary point of this polynomial-coefficient equation, so its
+//! solutions are entire power series `w = Σ a_k ξ^k`,
+//!
+//! `(k+4)(k+3)(k+2)(k+1) a_{k+4} = (λ²/2) ((k+2)(k+1) a_{k+2} − k(k+1) a_k) + μ² a_k`,
+//!
+//! clamped `a_0 = a_1 = 0` with `(a_2, a_3)` = (1, 0) and (0, 1); the free
+//! tip (`w'' = 0`, and `EI w''' − N w' = 0` with `N(L) = 0`) makes the 2×2
+//! determinant of `w''(1)`, `w'''(1)` vanish, found by bisection.
+
+use gyroflex::analysis::modes::modal_analysis;
+use gyroflex::model::{load::Format, Model};
+use gyroflex::system::{State, StateLayout};
+
+/// `w''(1)`, `w'''(1)` determinant of the two clamped series solutions.
+fn tip_determinant(lam2: f64, mu2: f64) -> f64 {
+    let mut tips = [[0.0; 2]; 2];
+    for (s, start) in [[1.0, 0.0], [0.0, 1.0]].iter().enumerate() {
+        let n = 400;
+        let mut a = vec![0.0; n + 4];
+        a[2] = start[0];
+        a[3] = start[1];
+        for k in 0..n {
+            let kf = k as f64;
+            let rhs = 0.5 * lam2 * ((kf + 2.0) * (kf + 1.0) * a[k + 2] - kf * (kf + 1.0) * a[k])
+                + mu2 * a[k];
+            a[k + 4] = rhs / ((kf + 4.0) * (kf + 3.0) * (kf + 2.0) * (kf + 1.0));
+        }
+        let (mut w2, mut w3) = (0.0, 0.0);
+        for (k, ak) in a.iter().enumerate() {
+            let kf = k as f64;
+            w2 += kf * (kf - 1.0) * ak;
+            w3 += kf * (kf - 1.0) * (kf - 2.0) * ak;
+        }
+        tips[s] = [w2, w3];
+    }
+    tips[0][0] * tips[1][1] - tips[0][1] * tips[1][0]
+}
+
+/// The lowest `count` roots `μ` of the flapwise frequency equation at
+/// spin `λ` (scan at 0.01, then bisection to 1e-13).
+fn flapwise(lam: f64, count: usize) -> Vec<f64> {
+    let f = |mu: f64| tip_determinant(lam * lam, mu * mu);
+    let mut roots = Vec::new();
+    let mut lo = 0.05;
+    while roots.len() < count {
+        let hi = lo + 0.01;
+        if f(lo) * f(hi) < 0.0 {
+            let (mut a, mut b) = (lo, hi);
+            while b - a > 1e-13 {
+                let m = 0.5 * (a + b);
+                if f(a) * f(m) <= 0.0 {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            roots.push(0.5 * (a + b));
+        }
+        lo = hi;
+    }
+    roots
+}
+
+/// The beam (L = 1, EI = 1, ρA = 1: `μ = ω`, `λ = Ω`) on a hub of 1e9 kg m²
+/// (its reaction shifts the chordwise frequencies by ~1e-10) spinning about
+/// z, both bending families, 40 elements, 40 modes.
+fn spinning_beam() -> Model {
+    Model::from_str(
+        r#"
+name = "rotating_beam"
+[[body]]
+name = "hub"
+parent = "ground"
+mass = 1.0
+inertia = [1.0e9, 1.0e9, 1.0e9]
+[body.joint]
+type = "revolute"
+axis = [0.0, 0.0, 1.0]
+[[body]]
+name = "beam"
+parent = "hub"
+mass = 0.0
+inertia = [0.0, 0.0, 0.0]
+[body.joint]
+type = "fixed"
+[body.flex]
+beam = { length = 1.0, EI_y = 1.0, EI_z = 1.0, EA = 1.0e6, GJ = 1.0, mass_per_length = 1.0, polar_inertia_per_length = 0.0, elements = 40, modes = 40, families = ["bending_xy", "bending_xz"] }
+"#,
+        Format::Toml,
+        "<rotating beam>",
+    )
+    .unwrap()
+}
+
+/// The two lowest flapwise and chordwise frequencies from `modes` about the
+/// state spinning at `λ` match the series solution to 1e-4 relative (the
+/// issue's tolerance; the Galerkin model of 20 non-rotating modes per plane
+/// on 40 elements converges to it, measured below).
+#[test]
+fn rotating_cantilever_frequencies_match_the_series_solution() {
+    let m = spinning_beam();
+    let l = StateLayout::of(&m);
+    let mut worst = 0.0f64;
+    for lam in [0.0, 1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0, 12.0] {
+        let mut x = State::initial(&m).x;
+        x[l.nq] = lam;
+        let a = modal_analysis(&m, &x).unwrap();
+        let omegas: Vec<f64> = a
+            .modes
+            .iter()
+            .map(|md| 2.0 * std::f64::consts::PI * md.frequency_hz)
+            .collect();
+        let flap = flapwise(lam, 2);
+        let chord: Vec<f64> = flap.iter().map(|w| (w * w - lam * lam).sqrt()).collect();
+        for (kind, refs) in [("flapwise", &flap), ("chordwise", &chord)] {
+            for &r in refs.iter() {
+                let near = omegas
+                    .iter()
+                    .copied()
+                    .min_by(|p, q| (p - r).abs().total_cmp(&(q - r).abs()))
+                    .unwrap();
+                let rel = (near - r).abs() / r;
+                eprintln!("λ = {lam:4}: {kind} series {r:.6}, modes {near:.6}, rel {rel:.1e}");
+                worst = worst.max(rel);
+                assert!(rel < 1e-4, "λ = {lam}: {kind} {near} vs {r}");
+            }
+        }
+    }
+    eprintln!("worst relative difference {worst:.2e}");
+}
+
+/// The series reproduces the non-rotating cantilever's classical roots
+/// `μ = β² L²` of `cos β cosh β = −1`, β L = 1.875104069, 4.694091133
+/// (to 1e-9), and a spinning beam is stiffer: the flapwise frequency rises
+/// with λ.
+#[test]
+fn series_solution_is_the_clamped_free_beam_at_rest_and_stiffens() {
+    let r = flapwise(0.0, 2);
+    for (mu, bl) in r
+        .iter()
+        .zip([1.875_104_068_711_961f64, 4.694_091_132_974_175])
+    {
+        assert!((mu - bl * bl).abs() < 1e-9 * mu, "{mu} vs {}", bl * bl);
+    }
+    assert!(flapwise(6.0, 1)[0] > 1.5 * r[0]);
+}
