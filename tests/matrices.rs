@@ -43,7 +43,17 @@ fn hessian_check(model: &Model) {
     let l = ws.layout;
     let mut rng = Rng::new(7);
     for _ in 0..5 {
-        let x = random_state(&model, &mut rng, 1.0);
+        let mut x = random_state(&model, &mut rng, 1.0);
+        // Modal coordinates within the consistent stiffening's validity
+        // (slopes ≲ 0.05 rad; its second-order mass matrix is definite only
+        // for small slopes, docs/derivation.md (10.13)).
+        for b in &model.bodies {
+            if let Some(f) = &b.flex {
+                x[f.q_offset..f.q_offset + f.n_modes]
+                    .iter_mut()
+                    .for_each(|v| *v *= 0.05);
+            }
+        }
         accelerations(&model, &mut ws, &x, &Inputs::new(&model)).unwrap();
         let mz = ws.mz.clone();
         let nz = l.nz();
