@@ -2,7 +2,7 @@
 //! model. The CSV header of `simulate`, the FMU's value references and its
 //! `modelDescription.xml` all come from it.
 
-use crate::model::{Channel, JointKind, Model};
+use crate::model::{Channel, HingeDrive, JointKind, Model, Profile};
 use crate::system::Inputs;
 
 /// FMI causality of a variable.
@@ -62,6 +62,12 @@ pub enum Var {
     JointTau(usize),
     ForceExt(usize, usize),
     TorqueExt(usize, usize),
+    /// The generalized force of the drive of coordinate `k` of body `j`'s
+    /// hinge (eq. (7.7)).
+    JointTauDrive(usize, usize),
+    /// Hinge rate and coordinate commands, by global speed index.
+    JointRateCmd(usize),
+    JointCoordCmd(usize),
 }
 
 /// One named variable.
@@ -352,6 +358,73 @@ fn push(v: &mut Vec<Variable>, entries: &[Entry], object: Object) {
     }
 }
 
+/// The hinge drives' variables (docs/fmu.md "Hinge drives"), after all
+/// others so that the value references of models without drives keep
+/// their places: per hinge coordinate the output `tau_drive`, and the
+/// inputs `u_cmd` (prescribed `input` profile, servo) and `q_cmd` (servo)
+/// where a drive reads them.
+fn push_drive_variables(v: &mut Vec<Variable>, model: &Model) {
+    for (j, b) in model.bodies.iter().enumerate() {
+        let units = joint_units(b.joint.kind);
+        let kind = b.joint.kind.name();
+        for k in 0..b.joint.nu {
+            let how = match &b.joint.drives[k] {
+                HingeDrive::Free => "the actuator input",
+                HingeDrive::Prescribed(_) => "required by the prescribed motion",
+                HingeDrive::Servo(_) => "the servo's output",
+            };
+            v.push(Variable {
+                name: format!("{}.joint.tau_drive[{}]", b.name, k + 1),
+                var: Var::JointTauDrive(j, k),
+                causality: Output,
+                unit: units[2][k],
+                description: format!(
+                    "Drive force/torque on speed {} of the {kind} hinge of {} ({how})",
+                    k + 1,
+                    b.name
+                ),
+            });
+        }
+    }
+    for b in &model.bodies {
+        let units = joint_units(b.joint.kind);
+        for k in 0..b.joint.nu {
+            let idx = b.u_offset + k;
+            let (rate, coordinate) = match &b.joint.drives[k] {
+                HingeDrive::Prescribed(Profile::Input) => (true, false),
+                HingeDrive::Servo(_) => (true, true),
+                _ => (false, false),
+            };
+            if rate {
+                v.push(Variable {
+                    name: format!("{}.joint.u_cmd[{}]", b.name, k + 1),
+                    var: Var::JointRateCmd(idx),
+                    causality: Input,
+                    unit: units[1][k],
+                    description: format!(
+                        "Rate command of speed {} of the hinge of {}",
+                        k + 1,
+                        b.name
+                    ),
+                });
+            }
+            if coordinate {
+                v.push(Variable {
+                    name: format!("{}.joint.q_cmd[{}]", b.name, k + 1),
+                    var: Var::JointCoordCmd(idx),
+                    causality: Input,
+                    unit: units[0][k],
+                    description: format!(
+                        "Coordinate command of speed {} of the hinge of {} (servo)",
+                        k + 1,
+                        b.name
+                    ),
+                });
+            }
+        }
+    }
+}
+
 /// Whether a motor torque is applied (an input or a loop's output) or
 /// required by a kinematic channel.
 fn how(c: Channel) -> &'static str {
@@ -430,6 +503,7 @@ impl VariableTable {
                 push(&mut v, &EXTERNAL, body);
             }
         }
+        push_drive_variables(&mut v, model);
         VariableTable { variables: v }
     }
 
@@ -461,6 +535,8 @@ pub fn read_input(inp: &Inputs, var: Var) -> Option<f64> {
         Var::WheelSpeedCmd(i) => inp.omega_cmd[i],
         Var::WheelAccelCmd(i) => inp.omega_dot_cmd[i],
         Var::JointTau(k) => inp.tau[k],
+        Var::JointRateCmd(k) => inp.u_cmd[k],
+        Var::JointCoordCmd(k) => inp.q_cmd[k],
         Var::ForceExt(j, i) => inp.f_ext[j][i],
         Var::TorqueExt(j, i) => inp.t_ext[j][i],
         _ => return None,
@@ -477,6 +553,8 @@ pub fn write_input(inp: &mut Inputs, var: Var, value: f64) -> bool {
         Var::WheelSpeedCmd(i) => inp.omega_cmd[i] = value,
         Var::WheelAccelCmd(i) => inp.omega_dot_cmd[i] = value,
         Var::JointTau(k) => inp.tau[k] = value,
+        Var::JointRateCmd(k) => inp.u_cmd[k] = value,
+        Var::JointCoordCmd(k) => inp.q_cmd[k] = value,
         Var::ForceExt(j, i) => inp.f_ext[j][i] = value,
         Var::TorqueExt(j, i) => inp.t_ext[j][i] = value,
         _ => return false,

@@ -6,6 +6,7 @@
 use super::workspace::Workspace;
 use crate::hinge::hinge_deflection;
 use crate::model::Model;
+use crate::system::drive::hinge_drive_force;
 use crate::system::Inputs;
 
 /// Fills the upper triangle of `ws.mz` from the kinematics of `ws`,
@@ -117,9 +118,8 @@ pub fn generalized_forces(model: &Model, ws: &mut Workspace, x: &[f64], inputs: 
             for k in 0..jt.nu {
                 let idx = body.u_offset + k;
                 let mut f = -jt.stiffness[k] * defl[k] - jt.damping[k] * u[k];
-                if jt.actuated {
-                    f += inputs.tau[idx];
-                }
+                // The drive: input, servo (eq. (7.12)) or 0 when prescribed.
+                f += hinge_drive_force(jt, k, idx, q, u, inputs);
                 ws.qz[idx] += f;
             }
         }

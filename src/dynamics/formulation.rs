@@ -30,12 +30,24 @@ impl Formulation for Workspace {
     }
 
     /// Assembles `M` at `x` (with the forces of `inputs`, unused), then
-    /// solves `M_ff Δz_f = −M_fk Δz_k`, eq. (7.4).
-    fn impulse(&mut self, model: &Model, x: &[f64], inputs: &Inputs, jump: &[f64]) -> Solved {
+    /// solves `M_ff Δz_f = −M_fk Δz_k`, eq. (7.4), (7.8).
+    fn drive_impulse(
+        &mut self,
+        model: &Model,
+        x: &[f64],
+        inputs: &Inputs,
+        jump: &[f64],
+        hinge_jump: &[f64],
+    ) -> Solved {
         accelerations(model, self, x, inputs)?;
         let nu = self.layout.nu;
         for &k in &self.kinematic {
             self.zdot[k] = 0.0;
+        }
+        if !hinge_jump.is_empty() {
+            for &(k, _, _) in &self.hinge_prescribed {
+                self.zdot[k] = hinge_jump[k];
+            }
         }
         for (i, d) in model.devices.iter().enumerate() {
             if d.gimbal == Channel::Prescribed {
@@ -43,6 +55,14 @@ impl Formulation for Workspace {
             }
         }
         solve_free(self, false)
+    }
+
+    fn set_time(&mut self, t: f64) {
+        self.t = t;
+    }
+
+    fn hinge_drive_forces(&self) -> &[f64] {
+        &self.tau_drive
     }
 
     fn motion(&self, model: &Model, _x: &[f64], out: &mut Motion) {

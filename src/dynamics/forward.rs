@@ -8,26 +8,43 @@ use super::flexible::add_flexible_terms;
 use super::kinematics;
 use super::workspace::Workspace;
 use crate::math::cholesky;
-use crate::model::{Channel, Model};
-use crate::system::drive::applied_torques;
+use crate::model::{Channel, HingeDrive, Model};
+use crate::system::drive::{applied_torques, hinge_drive_force, prescribed_acceleration};
 use crate::system::{check_finite, DynamicsError, Inputs, Solved};
 
-/// Motor torques of the driven channels (torque and servo modes), eq. (5.8).
+/// Motor torques of the driven channels (torque and servo modes), eq.
+/// (5.8), and the forces of the free and servo hinge drives, eq. (7.12).
 pub fn motor_torques(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inputs) {
     for (i, dk) in ws.devices.iter_mut().enumerate() {
         let t = applied_torques(model, x, inputs, i);
         dk.u_g = t.u_g;
         dk.u_s = t.u_s;
     }
+    let nq = ws.layout.nq;
+    for b in &model.bodies {
+        let jt = &b.joint;
+        let q = &x[b.q_offset..b.q_offset + jt.nq];
+        let u = &x[nq + b.u_offset..nq + b.u_offset + jt.nu];
+        for k in 0..jt.nu {
+            let idx = b.u_offset + k;
+            ws.tau_drive[idx] = hinge_drive_force(jt, k, idx, q, u, inputs);
+        }
+    }
 }
 
-/// Known accelerations of the kinematic channels: a prescribed or locked
-/// gimbal has `γ̈ = 0` between input updates (a change of the prescribed rate
-/// is an impulse, see `simulation`), a prescribed wheel `Ω̇ = Ω̇_cmd`, a
-/// locked wheel `Ω̇ = 0`.
+/// Known accelerations of the kinematic speeds: a prescribed hinge
+/// coordinate follows its profile (eq. (7.9)–(7.11); `u̇ = 0` for an input
+/// profile, eq. (7.8)), a prescribed or locked gimbal has `γ̈ = 0` between
+/// input updates (a change of the prescribed rate is an impulse, see
+/// `simulation`), a prescribed wheel `Ω̇ = Ω̇_cmd`, a locked wheel `Ω̇ = 0`.
 fn kinematic_accelerations(model: &Model, ws: &mut Workspace, inputs: &Inputs) {
     let nu = model.nu;
     let nd = model.devices.len();
+    for &(idx, j, k) in &ws.hinge_prescribed {
+        if let HingeDrive::Prescribed(p) = &model.bodies[j].joint.drives[k] {
+            ws.zdot[idx] = prescribed_acceleration(model, p, ws.t);
+        }
+    }
     for (i, d) in model.devices.iter().enumerate() {
         if d.gimbal.is_kinematic() {
             ws.zdot[nu + i] = 0.0;
@@ -43,48 +60,62 @@ fn kinematic_accelerations(model: &Model, ws: &mut Workspace, inputs: &Inputs) {
 /// Solves the free speeds' equations `M_ff v_f = b_f − M_fk v_k`, where
 /// `v_k = ws.zdot[k]` on the kinematic indices and `b = ws.qz` (an
 /// acceleration solve) or `b = 0` (an impulse), writing `v_f` into
-/// `ws.zdot`.
+/// `ws.zdot` (eq. (7.6)).
 ///
 /// The device block of `M` is diagonal (`M_γγ = J_g`, `M_ΩΩ = I_Ws`,
 /// `M_γΩ = 0` since ĝ ⟂ ŝ), so the driven device channels are eliminated
-/// first: `(M_uu − Σ_c m_c m_cᵀ / M_cc) u̇ = b_u − Σ_c m_c b_c / M_cc`, a
-/// Cholesky solve of the reduced hinge-speed mass matrix, then
-/// `v_c = (b_c − m_cᵀ u̇) / M_cc` (eq. (7.1)).
+/// first: `(M_uu − Σ_c m_c m_cᵀ / M_cc) u̇ = b_u − Σ_c m_c b_c / M_cc`
+/// over the free hinge speeds `u_f` (all of them without prescribed hinge
+/// drives), a Cholesky solve of the reduced mass matrix, then
+/// `v_c = (b_c − m_cᵀ u̇) / M_cc` (eq. (7.1)); `b_c` is reduced by the
+/// channel's coupling to the prescribed hinge speeds.
 pub fn solve_free(ws: &mut Workspace, with_forces: bool) -> Result<(), DynamicsError> {
-    let nu = ws.layout.nu;
+    let nf = ws.hinge_free.len();
     let nz = ws.zdot.len();
     let mz = ws.mz.as_slice();
     let chol = ws.chol.as_mut_slice();
-    for a in 0..nu {
-        let col_a = &mz[a * nz..a * nz + nz];
-        chol[a * nu..a * nu + a + 1].copy_from_slice(&col_a[..=a]);
-        let mut s = if with_forces { ws.qz[a] } else { 0.0 };
+    let hf = &ws.hinge_free;
+    for (a, &ia) in hf.iter().enumerate() {
+        let col_a = &mz[ia * nz..ia * nz + nz];
+        for (r, &ib) in chol[a * nf..a * nf + a + 1].iter_mut().zip(hf) {
+            *r = col_a[ib];
+        }
+        let mut s = if with_forces { ws.qz[ia] } else { 0.0 };
         for &k in &ws.kinematic {
             s -= col_a[k] * ws.zdot[k];
         }
         ws.rhs[a] = s;
     }
-    for &c in &ws.free[nu..] {
-        let col_c = &mz[c * nz..c * nz + nu];
+    let channel_force = |c: usize, zdot: &[f64]| {
+        let mut b_c = if with_forces { ws.qz[c] } else { 0.0 };
+        for &(k, _, _) in &ws.hinge_prescribed {
+            b_c -= mz[c * nz + k] * zdot[k];
+        }
+        b_c
+    };
+    for &c in &ws.free[nf..] {
+        let col_c = &mz[c * nz..c * nz + nz];
         let inv = 1.0 / mz[c * nz + c];
-        let b_c = if with_forces { ws.qz[c] } else { 0.0 };
-        for a in 0..nu {
-            let f = col_c[a] * inv;
+        let b_c = channel_force(c, &ws.zdot);
+        for (a, &ia) in hf.iter().enumerate() {
+            let f = col_c[ia] * inv;
             ws.rhs[a] -= f * b_c;
-            let col = &mut chol[a * nu..a * nu + a + 1];
-            for (x, m) in col.iter_mut().zip(col_c) {
-                *x -= f * m;
+            let col = &mut chol[a * nf..a * nf + a + 1];
+            for (x, &ib) in col.iter_mut().zip(hf) {
+                *x -= f * col_c[ib];
             }
         }
     }
-    cholesky::factor(&mut ws.chol, nu)
-        .map_err(|e| DynamicsError::MassMatrixNotPositiveDefinite { pivot: e.pivot })?;
-    cholesky::solve_in_place(&ws.chol, nu, &mut ws.rhs);
-    ws.zdot[..nu].copy_from_slice(&ws.rhs);
-    for &c in &ws.free[nu..] {
-        let col_c = &mz[c * nz..c * nz + nu];
-        let b_c = if with_forces { ws.qz[c] } else { 0.0 };
-        let coupling: f64 = col_c.iter().zip(&ws.rhs).map(|(m, a)| m * a).sum();
+    cholesky::factor(&mut ws.chol, nf)
+        .map_err(|e| DynamicsError::MassMatrixNotPositiveDefinite { pivot: hf[e.pivot] })?;
+    cholesky::solve_in_place(&ws.chol, nf, &mut ws.rhs[..nf]);
+    for (a, &ia) in hf.iter().enumerate() {
+        ws.zdot[ia] = ws.rhs[a];
+    }
+    for &c in &ws.free[nf..] {
+        let col_c = &mz[c * nz..c * nz + nz];
+        let b_c = channel_force(c, &ws.zdot);
+        let coupling: f64 = hf.iter().zip(&ws.rhs).map(|(&ia, a)| col_c[ia] * a).sum();
         ws.zdot[c] = (b_c - coupling) / mz[c * nz + c];
     }
     Ok(())
@@ -92,7 +123,8 @@ pub fn solve_free(ws: &mut Workspace, with_forces: bool) -> Result<(), DynamicsE
 
 /// Solves for the free accelerations with `M`, `Q` already assembled in
 /// `ws` (eq. (7.1)), then the required torques of the kinematic channels,
-/// eq. (7.2).
+/// eq. (7.2), and the required forces of the prescribed hinge
+/// coordinates, `τ_p = M_pf z̈_f + M_pp z̈_p − Q_p`, eq. (7.7).
 pub fn solve_assembled(model: &Model, ws: &mut Workspace) -> Result<(), DynamicsError> {
     solve_free(ws, true)?;
     let nu = model.nu;
@@ -101,7 +133,9 @@ pub fn solve_assembled(model: &Model, ws: &mut Workspace) -> Result<(), Dynamics
     for &k in &ws.kinematic {
         let col_k = &ws.mz.as_slice()[k * nz..k * nz + nz];
         let tau = col_k.iter().zip(&ws.zdot).map(|(m, a)| m * a).sum::<f64>() - ws.qz[k];
-        if k < nu + nd {
+        if k < nu {
+            ws.tau_drive[k] = tau;
+        } else if k < nu + nd {
             ws.devices[k - nu].u_g = tau;
         } else {
             ws.devices[k - nu - nd].u_s = tau;

@@ -141,10 +141,23 @@ pub struct Workspace {
     pub qz: Vec<f64>,
     /// Augmented accelerations `ż`.
     pub zdot: Vec<f64>,
-    /// Indices of `z` solved for (all `u`, driven gimbals and wheels).
+    /// Indices of `z` solved for (the free and servo hinge speeds, driven
+    /// gimbals and wheels).
     pub free: Vec<usize>,
-    /// Indices of `z` whose acceleration is known (prescribed or locked).
+    /// Indices of `z` whose acceleration is known (prescribed hinge speeds,
+    /// prescribed or locked channels).
     pub kinematic: Vec<usize>,
+    /// The hinge speeds solved for, ascending (`0..nu` without prescribed
+    /// hinge drives), eq. (7.6).
+    pub hinge_free: Vec<usize>,
+    /// The prescribed hinge speeds: `(speed index, body, coordinate)`.
+    pub hinge_prescribed: Vec<(usize, usize, usize)>,
+    /// Time of the next evaluation (profiles of prescribed drives).
+    pub t: f64,
+    /// The generalized force each hinge drive applies, per speed index:
+    /// the input, the servo's output, or the force a prescribed coordinate
+    /// requires (eq. (7.7)).
+    pub tau_drive: Vec<f64>,
     /// Nodes whose kinematics are needed (children's hinges, VSCMGs):
     /// `(body, node)`, and per body the slot of each node (`usize::MAX`: none).
     pub node_slots: Vec<(usize, usize)>,
@@ -164,9 +177,11 @@ pub struct Workspace {
     pub modal_shape: Vec<Vector3<f64>>,
     pub modal_q: Vec<f64>,
     pub modal_mm: Vec<f64>,
-    /// Cholesky factor of the reduced hinge-speed mass matrix (eq. (7.1)).
+    /// Cholesky factor of the reduced free-hinge-speed mass matrix
+    /// (eq. (7.1), (7.6)).
     pub chol: DMatrix<f64>,
-    /// Right-hand side, then solution, of the reduced system (length `nu`).
+    /// Right-hand side, then solution, of the reduced system (length `nu`;
+    /// the first `hinge_free.len()` entries are used).
     pub rhs: Vec<f64>,
 }
 
@@ -223,8 +238,19 @@ impl Workspace {
             .map(|b| b.flex.as_ref().map_or(0, |f| f.n_modes))
             .max()
             .unwrap_or(0);
-        let mut free: Vec<usize> = (0..nu).collect();
-        let mut kinematic = Vec::new();
+        let hinge_prescribed: Vec<(usize, usize, usize)> = model
+            .bodies
+            .iter()
+            .enumerate()
+            .flat_map(|(j, b)| {
+                (0..b.joint.nu)
+                    .filter(move |&k| b.joint.drives[k].is_prescribed())
+                    .map(move |k| (b.u_offset + k, j, k))
+            })
+            .collect();
+        let mut kinematic: Vec<usize> = hinge_prescribed.iter().map(|p| p.0).collect();
+        let hinge_free: Vec<usize> = (0..nu).filter(|a| !kinematic.contains(a)).collect();
+        let mut free = hinge_free.clone();
         for (i, d) in model.devices.iter().enumerate() {
             if d.gimbal.is_kinematic() {
                 kinematic.push(nu + i);
@@ -253,6 +279,11 @@ impl Workspace {
             zdot: vec![0.0; nz],
             free,
             kinematic,
+            t: model.simulation.t_start,
+            tau_drive: vec![0.0; nu],
+            chol: DMatrix::zeros(hinge_free.len(), hinge_free.len()),
+            hinge_free,
+            hinge_prescribed,
             nodes: vec![NodeKinematics::default(); ns],
             modal_a: vec![Vector3::zeros(); max_nm],
             modal_b: vec![Vector3::zeros(); max_nm],
@@ -265,7 +296,6 @@ impl Workspace {
             body_node_slot,
             node_support,
             flex_support,
-            chol: DMatrix::zeros(nu, nu),
             rhs: vec![0.0; nu],
         }
     }

@@ -11,7 +11,9 @@ pub mod schema;
 pub mod sid;
 mod words;
 
-pub use build::{Body, Channel, Device, Joint, Model};
+pub use build::{
+    Body, Channel, Device, HingeDrive, HingeServo, Joint, Model, Profile, ProfilePoint,
+};
 pub use error::ModelError;
 pub use runnable::validate_runnable;
 pub use schema::{DeviceKind, DriveMode, JointKind, Method, ModelFile};

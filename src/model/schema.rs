@@ -527,6 +527,55 @@ pub struct JointSpec {
     /// node; `parent_frame.position` must then be omitted).
     #[serde(default)]
     pub parent_node: Option<String>,
+    /// How each coordinate is driven (docs/model-format.md "Hinge drives"):
+    /// one table for a one-speed hinge, or one per speed; default `free`.
+    #[serde(default)]
+    pub drive: Option<DriveSpecs>,
+}
+
+/// One hinge drive, or one per speed of the hinge.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum DriveSpecs {
+    One(HingeDriveSpec),
+    PerSpeed(Vec<HingeDriveSpec>),
+}
+
+/// The drive of one hinge coordinate (docs/derivation.md §7.5).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct HingeDriveSpec {
+    /// `free` (default), `prescribed` or `servo`.
+    #[serde(default)]
+    pub mode: Option<String>,
+    /// Prescribed: `input`, `constant_rate`, `spin_up` or `table`.
+    #[serde(default)]
+    pub profile: Option<String>,
+    /// `constant_rate`, `spin_up`: the (final) rate Ωs [rad/s or m/s].
+    #[serde(default)]
+    pub rate: Option<f64>,
+    /// `spin_up`: the spin-up time Ts [s].
+    #[serde(default)]
+    pub ramp_time: Option<f64>,
+    /// `table`: rows `[t, q]`, inline ...
+    #[serde(default)]
+    pub table: Option<Vec<[f64; 2]>>,
+    /// ... or a CSV file with columns `t,q`, relative to the model file.
+    #[serde(default)]
+    pub file: Option<String>,
+    /// Servo: bandwidth ω_bw [rad/s].
+    #[serde(default)]
+    pub bandwidth: Option<f64>,
+    /// Servo: damping ratio ζ (default 1).
+    #[serde(default)]
+    pub damping_ratio: Option<f64>,
+    /// Servo: force or torque limit [N or N m] (default unlimited).
+    #[serde(default)]
+    pub limit: Option<f64>,
+    /// Servo: the inertia (or mass) the gains are scaled by (default: the
+    /// body's own inertia about the axis, or its mass).
+    #[serde(default)]
+    pub inertia: Option<f64>,
 }
 
 file_words! {

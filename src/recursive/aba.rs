@@ -21,7 +21,7 @@ use super::spatial::{join, motion_transform};
 use super::workspace::Workspace;
 use crate::hinge::{hinge_deflection, hinge_motion, MAX_HINGE_SPEEDS};
 use crate::model::Model;
-use crate::system::drive::applied_torques;
+use crate::system::drive::{applied_torques, hinge_drive_force};
 use crate::system::{check_finite, DynamicsError, Inputs, MotorTorques, Solved};
 use nalgebra::{Cholesky, Matrix3, Matrix6, Vector3, Vector6};
 
@@ -43,7 +43,7 @@ pub(super) fn solve(
     for i in 0..model.devices.len() {
         ws.devices[i] = match load {
             Load::Forces(inputs) => applied_torques(model, x, inputs, i),
-            Load::Impulse(_) => MotorTorques::default(),
+            Load::Impulse(..) => MotorTorques::default(),
         };
     }
     for j in 0..model.bodies.len() {
@@ -169,6 +169,7 @@ fn body_forces(model: &Model, ws: &mut Workspace, j: usize, x: &[f64], load: Loa
     let body = &model.bodies[j];
     let jt = &body.joint;
     let inputs = load.inputs();
+    let t = ws.t;
     let b = &mut ws.bodies[j];
     let w = b.omega;
     let m = body.mass;
@@ -194,11 +195,21 @@ fn body_forces(model: &Model, ws: &mut Workspace, j: usize, x: &[f64], load: Loa
         let mut defl = [0.0; MAX_HINGE_SPEEDS];
         hinge_deflection(jt, qj, &mut defl);
         for k in 0..jt.nu {
-            let mut qk = -jt.stiffness[k] * defl[k] - jt.damping[k] * uj[k];
-            if jt.actuated {
-                qk += inp.tau[body.u_offset + k];
+            let idx = body.u_offset + k;
+            // The drive: input, servo (eq. (7.12)) or 0 when prescribed.
+            let drive = hinge_drive_force(jt, k, idx, qj, uj, inp);
+            ws.tau_drive[idx] = drive;
+            b.u_vec[k] = -jt.stiffness[k] * defl[k] - jt.damping[k] * uj[k] + drive;
+        }
+    }
+    if b.any_prescribed {
+        // Hybrid dynamics, eq. (R24): the prescribed columns leave `S`.
+        b.s_free = b.s;
+        for k in 0..jt.nu {
+            if b.prescribed[k] {
+                b.s_free.column_mut(k).fill(0.0);
+                b.ud_known[k] = load.hinge_known(model, j, k, body.u_offset + k, t);
             }
-            b.u_vec[k] = qk;
         }
     }
     if let (Some(fi), Some(fb)) = (b.flex, body.flex.as_ref()) {
@@ -222,10 +233,13 @@ fn inward_body(model: &Model, ws: &mut Workspace, j: usize) -> Result<(), Dynami
             }
         })?;
     }
-    b.u_mat = b.ia * b.s;
-    let mut dm = b.s.transpose() * b.u_mat;
-    for k in nuj..6 {
-        dm[(k, k)] = 1.0;
+    let s_reduced = if b.any_prescribed { b.s_free } else { b.s };
+    b.u_mat = b.ia * s_reduced;
+    let mut dm = s_reduced.transpose() * b.u_mat;
+    for k in 0..6 {
+        if k >= nuj || b.prescribed[k] {
+            dm[(k, k)] = 1.0;
+        }
     }
     // Symmetrise against round-off before the factorisation.
     let dm = (dm + dm.transpose()) * 0.5;
@@ -238,7 +252,13 @@ fn inward_body(model: &Model, ws: &mut Workspace, j: usize) -> Result<(), Dynami
         b.u_vec[k] -= sk.dot(&b.pa);
     }
     let ia = b.ia - b.u_mat * b.d_inv * b.u_mat.transpose();
-    let pa = b.pa + ia * b.zeta + b.u_mat * (b.d_inv * b.u_vec);
+    let pa = if b.any_prescribed {
+        // The known accelerations join the bias, eq. (R25).
+        let zeta = b.zeta + b.s * b.ud_known;
+        b.pa + ia * zeta + b.u_mat * (b.d_inv * free_part(b.u_vec, &b.prescribed))
+    } else {
+        b.pa + ia * b.zeta + b.u_mat * (b.d_inv * b.u_vec)
+    };
     let Some(p) = body.parent else {
         return Ok(());
     };
@@ -265,6 +285,17 @@ fn inward_body(model: &Model, ws: &mut Workspace, j: usize) -> Result<(), Dynami
     Ok(())
 }
 
+/// `u` with the entries of the prescribed coordinates zeroed.
+fn free_part(u: Vector6<f64>, prescribed: &[bool; 6]) -> Vector6<f64> {
+    let mut out = u;
+    for (k, p) in prescribed.iter().enumerate() {
+        if *p {
+            out[k] = 0.0;
+        }
+    }
+    out
+}
+
 /// Pass 3 for body `j`: its hinge accelerations and classical spatial
 /// acceleration (eq. (R9)), with the parent's modal accelerations on a
 /// node, and its own modal accelerations (eq. (R23)).
@@ -283,13 +314,36 @@ fn accelerate_body(model: &Model, ws: &mut Workspace, j: usize) {
             a1 += c * ws.zdot[f.u_offset + m];
         }
     }
-    let ud = b.d_inv * (b.u_vec - b.u_mat.transpose() * a1);
-    let mut a = a1;
-    for k in 0..body.joint.nu {
-        a += b.s.column(k) * ud[k];
-        ws.zdot[body.u_offset + k] = ud[k];
+    if b.any_prescribed {
+        a1 += b.s * b.ud_known;
+        let ud = b.d_inv * (free_part(b.u_vec, &b.prescribed) - b.u_mat.transpose() * a1);
+        let mut a = a1;
+        for k in 0..body.joint.nu {
+            if !b.prescribed[k] {
+                a += b.s.column(k) * ud[k];
+                ws.zdot[body.u_offset + k] = ud[k];
+            }
+        }
+        // The force a prescribed coordinate needs, eq. (R26):
+        // τ_k = s_kᵀ (I^a a + p^a) − Q_k = s_kᵀ I^a a − u_k.
+        let ia_a = b.ia * a;
+        for k in 0..body.joint.nu {
+            if b.prescribed[k] {
+                ws.zdot[body.u_offset + k] = b.ud_known[k];
+                ws.tau_drive[body.u_offset + k] = b.s.column(k).dot(&ia_a) - b.u_vec[k];
+            }
+        }
+        b.acc = a;
+    } else {
+        let ud = b.d_inv * (b.u_vec - b.u_mat.transpose() * a1);
+        let mut a = a1;
+        for k in 0..body.joint.nu {
+            a += b.s.column(k) * ud[k];
+            ws.zdot[body.u_offset + k] = ud[k];
+        }
+        b.acc = a;
     }
-    b.acc = a;
+    let a = b.acc;
     if let (Some(fi), Some(fb)) = (b.flex, body.flex.as_ref()) {
         // η̈ = M_ηη⁻¹ (Q_η − p_η − M_rηᵀ a), eq. (R23).
         let fs = &ws.flex[fi];

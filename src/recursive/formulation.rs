@@ -28,9 +28,17 @@ impl Formulation for Workspace {
     }
 
     /// The jump is the acceleration response to the prescribed gimbals'
-    /// accelerations `Δγ̇` alone: `M_ff Δz_f = −M_fk Δz_k` is the forward
-    /// dynamics with zero speeds (no velocity products) and no force.
-    fn impulse(&mut self, model: &Model, x: &[f64], _inputs: &Inputs, jump: &[f64]) -> Solved {
+    /// and hinge coordinates' accelerations `Δγ̇`, `Δu_p` alone:
+    /// `M_ff Δz_f = −M_fk Δz_k` is the forward dynamics with zero speeds
+    /// (no velocity products) and no force (eq. (7.4), (7.8)).
+    fn drive_impulse(
+        &mut self,
+        model: &Model,
+        x: &[f64],
+        _inputs: &Inputs,
+        jump: &[f64],
+        hinge_jump: &[f64],
+    ) -> Solved {
         check_finite(x)?;
         let l = self.layout;
         let mut still = std::mem::take(&mut self.x_still);
@@ -38,9 +46,17 @@ impl Formulation for Workspace {
         still[l.u()].fill(0.0);
         still[l.gamma_dot()].fill(0.0);
         still[l.omega()].fill(0.0);
-        let result = solve(model, self, &still, Load::Impulse(jump));
+        let result = solve(model, self, &still, Load::Impulse(jump, hinge_jump));
         self.x_still = still;
         result
+    }
+
+    fn set_time(&mut self, t: f64) {
+        self.t = t;
+    }
+
+    fn hinge_drive_forces(&self) -> &[f64] {
+        &self.tau_drive
     }
 
     fn motion(&self, model: &Model, x: &[f64], out: &mut Motion) {

@@ -147,6 +147,8 @@ fn check_joint(model: &Model, b: &Body, j: &Joint) -> Result<(), Unsupported> {
         rest: _,
         damping,
         actuated: _,
+        // Read per speed by the passes (hybrid dynamics, docs/recursive.md §10).
+        drives: _,
         parent_node,
     } = j;
     if stiffness.len() < j.nu || damping.len() < j.nu {

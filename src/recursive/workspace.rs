@@ -33,6 +33,14 @@ pub(super) struct BodyScratch {
     pub(super) u_vec: Vector6<f64>,
     /// Classical spatial acceleration `[ω̇; a_B]`.
     pub(super) acc: Vector6<f64>,
+    /// Which hinge coordinates are prescribed (hybrid dynamics,
+    /// docs/recursive.md §10), and whether any is.
+    pub(super) prescribed: [bool; 6],
+    pub(super) any_prescribed: bool,
+    /// `S` with the prescribed columns zeroed, and the known accelerations
+    /// `ü_p` (zero on the free coordinates).
+    pub(super) s_free: Matrix6<f64>,
+    pub(super) ud_known: Vector6<f64>,
     /// Index into `Workspace::flex` of this body's modal data, if flexible.
     pub(super) flex: Option<usize>,
     /// Index into `Workspace::flex` of the parent's modal data when this
@@ -56,6 +64,10 @@ impl Default for BodyScratch {
             d_inv: Matrix6::identity(),
             u_vec: Vector6::zeros(),
             acc: Vector6::zeros(),
+            prescribed: [false; 6],
+            any_prescribed: false,
+            s_free: Matrix6::zeros(),
+            ud_known: Vector6::zeros(),
             flex: None,
             parent_flex: None,
         }
@@ -173,6 +185,10 @@ pub struct Workspace {
     pub(super) dev_cols: Vec<Vec<Vector3<f64>>>,
     /// The state with every speed zero, for the impulse solve (eq. (7.4)).
     pub(super) x_still: Vec<f64>,
+    /// Time of the next evaluation (profiles of prescribed drives).
+    pub t: f64,
+    /// The generalized force of each hinge drive, per speed index (eq. (7.7)).
+    pub tau_drive: Vec<f64>,
 }
 
 impl Workspace {
@@ -185,6 +201,10 @@ impl Workspace {
         let mut flex = Vec::new();
         for (b, body) in bodies.iter_mut().zip(&model.bodies) {
             b.inertia = spatial_inertia(body.mass, &body.r_CB_B, &body.I_C_B);
+            for (k, d) in body.joint.drives.iter().enumerate() {
+                b.prescribed[k] = d.is_prescribed();
+            }
+            b.any_prescribed = b.prescribed.iter().any(|&p| p);
             if let Some(f) = &body.flex {
                 b.flex = Some(flex.len());
                 flex.push(FlexScratch::new(f));
@@ -216,6 +236,8 @@ impl Workspace {
             node_cols,
             dev_cols,
             x_still: vec![0.0; layout.len()],
+            t: model.simulation.t_start,
+            tau_drive: vec![0.0; layout.nu],
         })
     }
 

@@ -115,8 +115,21 @@ impl Formulation for Engine {
     fn motor_torques(&self, i: usize) -> MotorTorques {
         dispatch!(self, w => w.motor_torques(i))
     }
-    fn impulse(&mut self, model: &Model, x: &[f64], inputs: &Inputs, jump: &[f64]) -> Solved {
-        dispatch!(self, w => w.impulse(model, x, inputs, jump))
+    fn drive_impulse(
+        &mut self,
+        model: &Model,
+        x: &[f64],
+        inputs: &Inputs,
+        jump: &[f64],
+        hinge_jump: &[f64],
+    ) -> Solved {
+        dispatch!(self, w => w.drive_impulse(model, x, inputs, jump, hinge_jump))
+    }
+    fn set_time(&mut self, t: f64) {
+        dispatch!(self, w => w.set_time(t))
+    }
+    fn hinge_drive_forces(&self) -> &[f64] {
+        dispatch!(self, w => w.hinge_drive_forces())
     }
     fn motion(&self, model: &Model, x: &[f64], out: &mut Motion) {
         dispatch!(self, w => w.motion(model, x, out))

@@ -12,6 +12,7 @@ mod diagnose;
 mod drift;
 mod engine;
 mod error_groups;
+mod hinge_drives;
 mod outputs;
 mod ramp;
 mod snapshot;
@@ -132,6 +133,7 @@ struct Dynamics<'a> {
 impl OdeSystem for Dynamics<'_> {
     type Error = DynamicsError;
     fn derivative(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), DynamicsError> {
+        self.engine.set_time(t);
         match &mut self.ramp {
             Some((ramp, t0)) => {
                 let w = ramp.at(self.inputs, t - *t0);
@@ -273,6 +275,10 @@ pub struct Simulation {
     quantities: SystemQuantities,
     /// Jumps of the prescribed gimbal rates (scratch of `inputs_changed`).
     gimbal_jump: Vec<f64>,
+    /// The prescribed hinge coordinates (impulses, profiles).
+    hinge_drives: hinge_drives::HingeDrives,
+    /// The hinge drives' forces at the evaluated state (eq. (7.7)).
+    tau_drive: Vec<f64>,
     drift: DriftMonitor,
     /// The state after the last step while [`Simulation::at_dense_time`]
     /// shows an interpolated one.
@@ -330,6 +336,8 @@ impl Simulation {
             integrator: Integrator::new(&model, n),
             motion: Motion::new(&model),
             gimbal_jump: vec![0.0; model.devices.len()],
+            hinge_drives: hinge_drives::HingeDrives::new(&model),
+            tau_drive: vec![0.0; model.nu],
             model,
             state,
             engine,
@@ -407,6 +415,7 @@ impl Simulation {
     /// State derivative at `x` with the current inputs (the formulation in
     /// use; the outputs are not affected).
     pub fn derivative(&mut self, x: &[f64], dx: &mut [f64]) -> Result<(), DynamicsError> {
+        self.engine.set_time(self.state.t);
         derivative(&mut self.engine, &self.model, &self.inputs, x, dx)
     }
 
@@ -459,14 +468,17 @@ impl Simulation {
             };
             any |= self.gimbal_jump[i] != 0.0;
         }
-        if !any {
+        let hinge_any = self.hinge_drives.jumps(&self.inputs, &self.state.x, l).1;
+        if !(any || hinge_any) {
             return Ok(());
         }
         let before = self.evaluated_quantities()?.kinetic;
         let t = self.state.t;
         let (model, x) = (&self.model, &self.state.x);
+        let hinge_jump = self.hinge_drives.jumps(&self.inputs, x, l).0;
+        self.engine.set_time(t);
         self.engine
-            .impulse(model, x, &self.inputs, &self.gimbal_jump)
+            .drive_impulse(model, x, &self.inputs, &self.gimbal_jump, hinge_jump)
             .map_err(|error| SimError::Evaluation { t, error })?;
         // Δz = [Δu | Δγ̇ | ΔΩ] onto the speeds of the state (eq. (6.1)).
         let dz = self.engine.zdot();
@@ -485,6 +497,7 @@ impl Simulation {
                 x[l.gamma_dot().start + i] = self.inputs.gamma_dot_cmd[i];
             }
         }
+        self.hinge_drives.hold_commanded_rates(&self.inputs, x, l);
         self.evaluated = false;
         let after = self.evaluated_quantities()?.kinetic;
         // The motors do the impulsive work: the whole change of kinetic energy.
@@ -535,6 +548,11 @@ impl Simulation {
         match result {
             Ok(()) => {
                 self.state.t = t_end;
+                if self.hinge_drives.any_profiled() {
+                    let (l, x) = (self.layout(), &mut self.state.x);
+                    self.hinge_drives.snap_to_profiles(&self.model, t_end, x, l);
+                    self.integrator.invalidate();
+                }
                 if ramp_active {
                     // The inputs are the ramp's end values (the ramp goes on).
                     self.ramp.advance(&mut self.inputs, t_end - t0);
@@ -584,11 +602,14 @@ impl Simulation {
     fn evaluated_quantities(&mut self) -> Result<&SystemQuantities, SimError> {
         if !self.evaluated {
             let t = self.state.t;
+            self.engine.set_time(t);
             let (model, x) = (&self.model, &self.state.x);
             self.engine
                 .accelerations(model, x, &self.inputs)
                 .map_err(|error| SimError::Evaluation { t, error })?;
             self.engine.motion(model, x, &mut self.motion);
+            self.tau_drive
+                .copy_from_slice(self.engine.hinge_drive_forces());
             self.quantities = system_quantities(model, &self.motion, x);
             let q = &self.quantities;
             let finite = self.engine.zdot().iter().all(|v| v.is_finite())

@@ -77,6 +77,7 @@ impl<'a> Outputs<'a> {
             Var::SysE => q.energy(),
             Var::SysWMotor => x[l.w_motor()],
             Var::SysQuatNormDrift => out.quat_norm_drift(),
+            Var::JointTauDrive(j, k) => out.sim.tau_drive[m.bodies[j].u_offset + k],
             Var::ModalEta(j, mo) => x[flex(m, j).q_offset + mo],
             Var::ModalEtaDot(j, mo) => x[l.nq + flex(m, j).u_offset + mo],
             Var::NodeDisp(j, k, i) => {

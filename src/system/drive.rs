@@ -1,9 +1,10 @@
-//! The drive laws of the VSCMG channels, shared by both formulations: the
-//! motor torque a driven channel applies (docs/derivation.md §5).
+//! The drive laws of the VSCMG channels and of the hinge coordinates,
+//! shared by both formulations: the motor torque a driven channel applies
+//! (docs/derivation.md §5) and the force a hinge drive applies (§7.5).
 
 use super::motion::MotorTorques;
 use super::state::{Inputs, StateLayout};
-use crate::model::{Channel, Model};
+use crate::model::{Channel, HingeDrive, HingeServo, Joint, Model, Profile};
 
 /// Servo rate loop, eq. (5.8): `u = clamp(J ω_bw (rate_cmd − rate), ±limit)`.
 pub fn servo(inertia: f64, bandwidth: f64, limit: f64, cmd: f64, rate: f64) -> f64 {
@@ -46,4 +47,54 @@ pub fn applied_torques(model: &Model, x: &[f64], inputs: &Inputs, i: usize) -> M
             )
         }),
     }
+}
+
+/// The hinge servo law, eq. (7.12): `τ = clamp(m_eff (ω_bw² (q_cmd − q) +
+/// 2 ζ ω_bw (u_cmd − u)), ±limit)`.
+pub fn hinge_servo(s: &HingeServo, q_cmd: f64, u_cmd: f64, q: f64, u: f64) -> f64 {
+    let w = s.bandwidth;
+    let m = s.inertia.unwrap_or(0.0);
+    let tau = m * (w * w * (q_cmd - q) + 2.0 * s.damping_ratio * w * (u_cmd - u));
+    tau.clamp(-s.limit, s.limit)
+}
+
+/// The force the drive of coordinate `k` of hinge `j` (speed index `idx`)
+/// applies at hinge coordinates `q` and speeds `u` (the hinge's own
+/// slices): the actuator input when free (on an actuated hinge), the
+/// servo's output, 0 for a prescribed coordinate, whose force is an
+/// unknown of the dynamics (eq. (7.7)).
+pub fn hinge_drive_force(
+    j: &Joint,
+    k: usize,
+    idx: usize,
+    q: &[f64],
+    u: &[f64],
+    inputs: &Inputs,
+) -> f64 {
+    match &j.drives[k] {
+        HingeDrive::Free if j.actuated => inputs.tau[idx],
+        HingeDrive::Free | HingeDrive::Prescribed(_) => 0.0,
+        HingeDrive::Servo(s) => hinge_servo(s, inputs.q_cmd[idx], inputs.u_cmd[idx], q[k], u[k]),
+    }
+}
+
+/// The known acceleration of a prescribed coordinate at time `t`: the
+/// profile's `u̇(t − t_start)` (eq. (7.9)–(7.11)), 0 for an `input`
+/// profile (the rate is held between communication points, eq. (7.8)).
+pub fn prescribed_acceleration(model: &Model, p: &Profile, t: f64) -> f64 {
+    p.at(t, t - model.simulation.t_start).map_or(0.0, |pt| pt.a)
+}
+
+/// Hinge speed indices whose drive is prescribed, ascending.
+pub fn prescribed_speeds(model: &Model) -> Vec<usize> {
+    let mut out = Vec::new();
+    for b in &model.bodies {
+        for (k, d) in b.joint.drives.iter().enumerate() {
+            if d.is_prescribed() {
+                out.push(b.u_offset + k);
+            }
+        }
+    }
+    out.sort_unstable();
+    out
 }

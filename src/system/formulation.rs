@@ -35,15 +35,40 @@ pub trait Formulation {
     /// speeds or on `inputs`), with no impulsive force on the free
     /// speeds: `M_ff Δz_f = −M_fk Δz_k` (docs/derivation.md (7.4)). The
     /// result is in [`Formulation::zdot`].
-    fn impulse(&mut self, model: &Model, x: &[f64], inputs: &Inputs, jump: &[f64]) -> Solved;
+    fn impulse(&mut self, model: &Model, x: &[f64], inputs: &Inputs, jump: &[f64]) -> Solved {
+        self.drive_impulse(model, x, inputs, jump, &[])
+    }
+
+    /// As [`Formulation::impulse`], with the rates of the prescribed hinge
+    /// coordinates jumping too: `hinge_jump` per hinge speed index (read
+    /// on the prescribed ones; empty: no hinge jump), eq. (7.8).
+    fn drive_impulse(
+        &mut self,
+        model: &Model,
+        x: &[f64],
+        inputs: &Inputs,
+        jump: &[f64],
+        hinge_jump: &[f64],
+    ) -> Solved;
+
+    /// Sets the time of the following evaluations: the profiles of the
+    /// prescribed hinge drives read it (docs/derivation.md §7.5).
+    fn set_time(&mut self, t: f64);
+
+    /// The generalized force of each hinge drive after
+    /// [`Formulation::accelerations`], per speed index (modal speeds 0):
+    /// the actuator input (free), the servo's output, or the force a
+    /// prescribed coordinate requires (eq. (7.7)).
+    fn hinge_drive_forces(&self) -> &[f64];
 
     /// The motion of every body and device frame at the state of the last
     /// [`Formulation::accelerations`] call, and the motor torques, into `out`.
     fn motion(&self, model: &Model, x: &[f64], out: &mut Motion);
 }
 
-/// State derivative `ẋ = f(x, inputs)` of any formulation, eq. (7.3).
-/// Allocation-free.
+/// State derivative `ẋ = f(x, inputs)` of any formulation, eq. (7.3),
+/// with the hinge drives' power `Σ τ_drive,k u_k` added to the motors'
+/// (eq. (8.4)). Allocation-free.
 pub fn derivative<F: Formulation + ?Sized>(
     f: &mut F,
     model: &Model,
@@ -64,5 +89,13 @@ pub fn derivative<F: Formulation + ?Sized>(
         },
         dx,
     );
+    let l = f.layout();
+    let power: f64 = f
+        .hinge_drive_forces()
+        .iter()
+        .zip(&x[l.u()])
+        .map(|(t, u)| t * u)
+        .sum();
+    dx[l.w_motor()] += power;
     Ok(())
 }

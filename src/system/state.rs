@@ -109,6 +109,11 @@ pub struct Inputs {
     pub omega_dot_cmd: Vec<f64>,
     /// Hinge actuator force/torque per speed index.
     pub tau: Vec<f64>,
+    /// Hinge rate command per speed index: the rate of a prescribed `input`
+    /// coordinate, the rate a servo tracks [rad/s or m/s].
+    pub u_cmd: Vec<f64>,
+    /// Hinge coordinate command per speed index (servo) [rad or m].
+    pub q_cmd: Vec<f64>,
     /// External force at each body's origin, body frame [N].
     pub f_ext: Vec<Vector3<f64>>,
     /// External torque on each body, body frame [N m].
@@ -127,6 +132,8 @@ impl Inputs {
             omega_cmd: model.devices.iter().map(|d| d.omega0).collect(),
             omega_dot_cmd: vec![0.0; nd],
             tau: vec![0.0; model.nu],
+            u_cmd: initial_speeds(model),
+            q_cmd: initial_scalar_coordinates(model),
             f_ext: vec![Vector3::zeros(); model.bodies.len()],
             t_ext: vec![Vector3::zeros(); model.bodies.len()],
         }
@@ -140,9 +147,33 @@ impl Inputs {
         self.omega_cmd.copy_from_slice(&other.omega_cmd);
         self.omega_dot_cmd.copy_from_slice(&other.omega_dot_cmd);
         self.tau.copy_from_slice(&other.tau);
+        self.u_cmd.copy_from_slice(&other.u_cmd);
+        self.q_cmd.copy_from_slice(&other.q_cmd);
         self.f_ext.copy_from_slice(&other.f_ext);
         self.t_ext.copy_from_slice(&other.t_ext);
     }
+}
+
+/// The initial speeds `u0` by speed index (modal rates included): the
+/// commands that hold a prescribed or servo coordinate's initial motion.
+fn initial_speeds(model: &Model) -> Vec<f64> {
+    let mut u = vec![0.0; model.nu];
+    for b in &model.bodies {
+        u[b.u_offset..b.u_offset + b.joint.nu].copy_from_slice(&b.joint.u0);
+    }
+    u
+}
+
+/// The initial scalar coordinates `q0` by speed index (0 for the speeds of
+/// quaternion hinges and modes, which no drive reads).
+fn initial_scalar_coordinates(model: &Model) -> Vec<f64> {
+    let mut q = vec![0.0; model.nu];
+    for b in &model.bodies {
+        if b.joint.quat_offset().is_none() {
+            q[b.u_offset..b.u_offset + b.joint.nu].copy_from_slice(&b.joint.q0);
+        }
+    }
+    q
 }
 
 /// Packs the state derivative (eq. (7.3)) from the augmented accelerations

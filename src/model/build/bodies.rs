@@ -6,6 +6,7 @@
 use super::super::error::{check_finite, err, ModelError};
 use super::super::flex_build::build_flex;
 use super::super::schema::{BodySpec, ModelFile};
+use super::drives;
 use super::fields::{inertia_tensor, positive_finite};
 use super::joints::{attach_to_parent_node, build_joint};
 use super::{Body, Device};
@@ -69,6 +70,8 @@ pub(super) fn build_bodies(
             flex,
         };
         add_devices(&mut body, bodies.len(), b, i_c, devices);
+        drives::default_servo_inertias(&format!("{p}.joint"), &mut body)?;
+        drives::start_on_tables(&mut body.joint, spec.simulation.t_start);
         nq += body.joint.nq;
         nu += body.joint.nu;
         bodies.push(body);

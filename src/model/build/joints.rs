@@ -4,6 +4,7 @@
 
 use super::super::error::{err, ModelError};
 use super::super::schema::{JointKind, JointSpec};
+use super::drives::build_drives;
 use super::fields::{any_perpendicular, fmt_vec, frame, unit_quat, unit_vector, vec_len, UNIT_TOL};
 use super::{Body, Joint};
 use crate::math::rotation::quat_to_matrix;
@@ -42,6 +43,7 @@ pub(super) fn build_joint(path: &str, j: &JointSpec) -> Result<Joint, ModelError
         check_quaternion_spring(path, j, off, &lists)?;
     }
     let actuated = j.actuated.unwrap_or(j.kind != JointKind::Free);
+    let drives = build_drives(path, j, nu, &q0, &lists.u0)?;
     Ok(Joint {
         kind: j.kind,
         axis,
@@ -61,6 +63,7 @@ pub(super) fn build_joint(path: &str, j: &JointSpec) -> Result<Joint, ModelError
         rest: lists.rest,
         damping: lists.damping,
         actuated,
+        drives,
         parent_node: None,
     })
 }

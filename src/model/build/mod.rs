@@ -6,8 +6,10 @@
 
 mod bodies;
 mod devices;
+mod drives;
 mod fields;
 mod joints;
+pub mod profile;
 mod settings;
 mod topology;
 
@@ -17,7 +19,9 @@ use super::schema::{
 };
 use crate::flex::body::FlexBody;
 use crate::math::rotation::Quat;
+pub use drives::{HingeDrive, HingeServo};
 use nalgebra::{Matrix3, Vector3};
+pub use profile::{Profile, ProfilePoint};
 
 /// A hinge, with its constant geometry resolved.
 #[derive(Debug, Clone)]
@@ -50,6 +54,8 @@ pub struct Joint {
     pub rest: Vec<f64>,
     pub damping: Vec<f64>,
     pub actuated: bool,
+    /// Per speed index: free, prescribed or servo (docs/derivation.md §7.5).
+    pub drives: Vec<HingeDrive>,
     /// Node of the flexible parent that carries `F_{j-}`, if any.
     pub parent_node: Option<usize>,
 }
