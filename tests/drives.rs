@@ -516,3 +516,68 @@ fn drive_variables_come_last() {
     assert_eq!(vars.variables.len() - first, n_speeds);
     let _ = Profile::Input;
 }
+
+/// A base on a prescribed (here: held, rate 0) ground revolute carrying an
+/// arm on a sprung revolute: with the base constrained the arm swings at
+/// `ω = √(k / I_arm)` (k = 8 N m/rad, I_arm = 0.1 + 2·0.5² = 0.6 kg m²);
+/// a free base would couple in and raise it (asserted: by more than 10 %).
+const HELD_BASE: &str = r#"
+name = "held_base"
+[[body]]
+name = "base"
+parent = "ground"
+mass = 5.0
+inertia = [1.0, 1.0, 2.0]
+[body.joint]
+type = "revolute"
+axis = [0.0, 0.0, 1.0]
+drive = { mode = "prescribed", profile = "constant_rate", rate = 0.0 }
+[[body]]
+name = "arm"
+parent = "base"
+mass = 2.0
+com = [0.5, 0.0, 0.0]
+inertia = [0.1, 0.1, 0.1]
+[body.joint]
+type = "revolute"
+axis = [0.0, 0.0, 1.0]
+parent_frame = { position = [1.0, 0.0, 0.0] }
+stiffness = [8.0]
+"#;
+
+/// `modes`, `matrices` and `linearize` treat the prescribed base as
+/// constrained: one speed in the matrices, two states fewer in the state
+/// space, and the locked-base frequency (eigen-solve round-off, 1e-10
+/// relative; the linearization's Richardson differences, 1e-7).
+#[test]
+fn analyses_treat_prescribed_coordinates_as_constrained() {
+    use gyroflex::analysis::{labelled_matrices, linearize::linearize, modes::modal_analysis};
+    let want = (8.0f64 / 0.6).sqrt();
+    let m = build(&spec_from_str(HELD_BASE));
+    let x = gyroflex::system::State::initial(&m);
+    let modes = modal_analysis(&m, &x.x).unwrap().modes;
+    assert_eq!(modes.len(), 1);
+    let w = modes[0].frequency_hz * 2.0 * std::f64::consts::PI;
+    assert!((w - want).abs() < 1e-10 * want, "ω = {w}, want {want}");
+    let mats = labelled_matrices(&m, &x.x).unwrap();
+    let mm = mats.iter().find(|l| l.name == "M").unwrap();
+    assert_eq!(mm.rows, vec!["arm.joint.u[1]".to_string()]);
+    assert!((mm.data[(0, 0)] - 0.6).abs() < 1e-14);
+    let ss = linearize(&m, &x).unwrap();
+    assert!(!ss.state_labels.iter().any(|l| l.starts_with("base.joint")));
+    assert_eq!(ss.a.nrows(), ss.full_state_labels.len() - 2);
+    let eig = ss.a.complex_eigenvalues();
+    let top = eig.iter().map(|e| e.im.abs()).fold(0.0f64, f64::max);
+    assert!(
+        (top - want).abs() < 1e-7 * want,
+        "linearized ω = {top}, want {want}"
+    );
+    // The same system with a free base has a higher frequency.
+    let mut s = spec_from_str(HELD_BASE);
+    s.bodies[0].joint.drive = None;
+    let free_base = build(&s);
+    let w_free = modal_analysis(&free_base, &x.x).unwrap().modes[0].frequency_hz
+        * 2.0
+        * std::f64::consts::PI;
+    assert!(w_free > want * 1.1, "free base: {w_free}");
+}

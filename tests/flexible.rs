@@ -290,9 +290,9 @@ kind = "reaction_wheel"
     }
 }
 
-/// The space robot's scripted manoeuvre (models/space_robot_manoeuvre.csv:
-/// shoulder, elbow and wrist torques and CMG gimbal-rate commands, all
-/// internal): the arms swing by more than 0.5 rad while the system's
+/// The space robot's scripted manoeuvre (models/space_robot_joint_trajectory.csv:
+/// servo shoulder and wrist trajectories, elbow torques and CMG gimbal-rate
+/// commands, all internal): the arms swing by more than 0.5 rad while the system's
 /// momentum stays constant. RK4 at 0.5 ms does not conserve momentum
 /// exactly; its drift over 10 s is ~3e-9 of |H| here, bound 1e-7.
 #[test]
@@ -300,7 +300,7 @@ fn space_robot_manoeuvre_moves_the_arms_and_conserves_momentum() {
     use gyroflex::cli::simulate::{run, RunOptions};
     let dir = models_dir();
     let model = gyroflex::model::Model::from_file(&dir.join("space_robot.toml")).unwrap();
-    let inputs = gyroflex::csv::read_inputs(&dir.join("space_robot_manoeuvre.csv")).unwrap();
+    let inputs = gyroflex::csv::read_inputs(&dir.join("space_robot_joint_trajectory.csv")).unwrap();
     let opts = RunOptions {
         t_end: None,
         dt_out: Some(0.5),

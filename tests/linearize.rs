@@ -139,6 +139,11 @@ fn every_example_model_matches_central_differences() {
     for path in example_models() {
         let model = Model::from_file(&path).unwrap();
         assert!(!has_prescribed_gimbal(&model));
+        // A prescribed hinge coordinate leaves the state space (constrained,
+        // tests/drives.rs); the full-chart differences here do not apply.
+        if !gyroflex::system::drive::prescribed_speeds(&model).is_empty() {
+            continue;
+        }
         check_against_central_differences(
             &model,
             &State::initial(&model),

@@ -78,8 +78,18 @@ fn stepping_path_does_not_allocate() {
                     let snap = sim.snapshot();
                     let n = allocations(|| {
                         for k in 2..20 {
-                            sim.inputs_mut().gamma_dot_cmd[0] = 0.01 * k as f64;
-                            sim.inputs_mut().u_g_cmd[0] = 0.001 * k as f64;
+                            let inputs = sim.inputs_mut();
+                            if let Some(g) = inputs.gamma_dot_cmd.first_mut() {
+                                *g = 0.01 * k as f64;
+                            }
+                            if let Some(u) = inputs.u_g_cmd.first_mut() {
+                                *u = 0.001 * k as f64;
+                            }
+                            // Hinge rate and coordinate commands (servo and
+                            // prescribed-input drives: a jump is an impulse).
+                            for u in inputs.u_cmd.iter_mut() {
+                                *u += 0.001;
+                            }
                             sim.inputs_changed().unwrap();
                             sim.advance_to(0.01 * k as f64).unwrap();
                             let out = sim.evaluate().unwrap();

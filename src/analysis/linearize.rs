@@ -393,7 +393,9 @@ pub fn linearize_with_inputs(
     // Eq. (12.4): the impulse-free state x̃ = x − E w.
     let b_t = &j.a * &e + &j.b;
     let d_t = &j.c * &e + &j.d;
-    Ok(StateSpace {
+    // Prescribed hinge coordinates are constrained, eq. (7.13).
+    let constrain = |ss| super::constrained::constrain_state_space(model, ss);
+    Ok(constrain(StateSpace {
         state_labels: ev.chart.labels.clone(),
         input_labels,
         output_labels,
@@ -408,7 +410,7 @@ pub fn linearize_with_inputs(
         t0: state.t,
         error_estimate: j.error_estimate,
         full_state_labels: full_labels,
-    })
+    }))
 }
 
 /// A simulation at `state`, its rate commands holding the state's gimbal

@@ -2,6 +2,7 @@
 //! (`gyroflex matrices`, [`export`]) and the gyroelastic modes
 //! (`gyroflex modes`, [`modes`]). See `docs/analysis.md`.
 
+pub mod constrained;
 pub mod export;
 pub mod linearize;
 pub mod modes;
@@ -170,7 +171,8 @@ pub struct LabelledMatrix {
 pub fn labelled_matrices(model: &Model, x: &[f64]) -> Result<Vec<LabelledMatrix>, String> {
     let mut ws = Workspace::new(model);
     let gm = global_matrices(model, &mut ws, x, &Inputs::new(model)).map_err(|e| e.to_string())?;
-    let u = speed_labels(model);
+    // Prescribed hinge speeds are constrained, eq. (7.13).
+    let (gm, u) = constrained::constrain_matrices(model, gm, speed_labels(model));
     let lm = |name: &str, cols: Vec<String>, data: DMatrix<f64>| LabelledMatrix {
         name: name.into(),
         rows: u.clone(),
@@ -189,17 +191,17 @@ pub fn labelled_matrices(model: &Model, x: &[f64]) -> Result<Vec<LabelledMatrix>
         lm(
             "Q_nl",
             col("Q_nl"),
-            DMatrix::from_column_slice(model.nu, 1, gm.q_nl.as_slice()),
+            DMatrix::from_column_slice(gm.q_nl.len(), 1, gm.q_nl.as_slice()),
         ),
         lm(
             "Q_ext",
             col("Q_ext"),
-            DMatrix::from_column_slice(model.nu, 1, gm.q_ext.as_slice()),
+            DMatrix::from_column_slice(gm.q_ext.len(), 1, gm.q_ext.as_slice()),
         ),
         lm(
             "delta",
             col("delta"),
-            DMatrix::from_column_slice(model.nu, 1, gm.deflection.as_slice()),
+            DMatrix::from_column_slice(gm.deflection.len(), 1, gm.deflection.as_slice()),
         ),
     ])
 }

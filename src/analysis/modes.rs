@@ -123,7 +123,9 @@ pub fn gyroelastic_modes(model: &Model, x: &[f64]) -> Result<Vec<Mode>, String> 
 pub fn modal_analysis(model: &Model, x: &[f64]) -> Result<ModalAnalysis, String> {
     let mut ws = Workspace::new(model);
     let gm = global_matrices(model, &mut ws, x, &Inputs::new(model)).map_err(|e| e.to_string())?;
-    let labels = super::deflection_labels(model);
+    // Prescribed hinge speeds are constrained, eq. (7.13).
+    let (gm, labels) =
+        super::constrained::constrain_matrices(model, gm, super::deflection_labels(model));
     quadratic_modes(&gm.m, &(&gm.g + &gm.d), &gm.k, &labels)
 }
 

@@ -99,7 +99,7 @@ impl DriftMonitor {
         self.h0 = q.h_N;
         self.balance0 = q.energy() - w_motor;
         self.h = Watch {
-            on: true,
+            on: !crate::system::drive::drives_against_ground(model),
             ..Watch::default()
         };
         self.e = Watch {

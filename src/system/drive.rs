@@ -50,19 +50,21 @@ pub fn applied_torques(model: &Model, x: &[f64], inputs: &Inputs, i: usize) -> M
 }
 
 /// The hinge servo law, eq. (7.12): `τ = clamp(m_eff (ω_bw² (q_cmd − q) +
-/// 2 ζ ω_bw (u_cmd − u)), ±limit)`.
-pub fn hinge_servo(s: &HingeServo, q_cmd: f64, u_cmd: f64, q: f64, u: f64) -> f64 {
+/// 2 ζ ω_bw (u_cmd − u)) + τ_ff, ±limit)`, with the feed-forward `τ_ff`
+/// the actuator input `<body>.joint.tau[k]`.
+pub fn hinge_servo(s: &HingeServo, q_cmd: f64, u_cmd: f64, q: f64, u: f64, ff: f64) -> f64 {
     let w = s.bandwidth;
     let m = s.inertia.unwrap_or(0.0);
-    let tau = m * (w * w * (q_cmd - q) + 2.0 * s.damping_ratio * w * (u_cmd - u));
+    let tau = m * (w * w * (q_cmd - q) + 2.0 * s.damping_ratio * w * (u_cmd - u)) + ff;
     tau.clamp(-s.limit, s.limit)
 }
 
 /// The force the drive of coordinate `k` of hinge `j` (speed index `idx`)
 /// applies at hinge coordinates `q` and speeds `u` (the hinge's own
 /// slices): the actuator input when free (on an actuated hinge), the
-/// servo's output, 0 for a prescribed coordinate, whose force is an
-/// unknown of the dynamics (eq. (7.7)).
+/// servo's output (with the input as its feed-forward), 0 for a
+/// prescribed coordinate, whose force is an unknown of the dynamics
+/// (eq. (7.7)).
 pub fn hinge_drive_force(
     j: &Joint,
     k: usize,
@@ -71,10 +73,13 @@ pub fn hinge_drive_force(
     u: &[f64],
     inputs: &Inputs,
 ) -> f64 {
+    let input = if j.actuated { inputs.tau[idx] } else { 0.0 };
     match &j.drives[k] {
-        HingeDrive::Free if j.actuated => inputs.tau[idx],
-        HingeDrive::Free | HingeDrive::Prescribed(_) => 0.0,
-        HingeDrive::Servo(s) => hinge_servo(s, inputs.q_cmd[idx], inputs.u_cmd[idx], q[k], u[k]),
+        HingeDrive::Free => input,
+        HingeDrive::Prescribed(_) => 0.0,
+        HingeDrive::Servo(s) => {
+            hinge_servo(s, inputs.q_cmd[idx], inputs.u_cmd[idx], q[k], u[k], input)
+        }
     }
 }
 
@@ -97,4 +102,14 @@ pub fn prescribed_speeds(model: &Model) -> Vec<usize> {
     }
     out.sort_unstable();
     out
+}
+
+/// Whether a prescribed or servo drive acts on a hinge to the ground: its
+/// force is then external (the ground reacts), so the system's momentum
+/// is not conserved (the drift monitor does not watch it).
+pub fn drives_against_ground(model: &Model) -> bool {
+    model
+        .bodies
+        .iter()
+        .any(|b| b.parent.is_none() && b.joint.drives.iter().any(|d| *d != HingeDrive::Free))
 }

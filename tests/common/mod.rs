@@ -40,10 +40,15 @@ pub fn torque_free(mut s: ModelFile) -> ModelFile {
     undamped(s)
 }
 
-/// Every hinge damper and all modal damping removed.
+/// Every hinge damper and all modal damping removed, and the drives of
+/// hinges to the ground made free (the ground's reaction to them is an
+/// external load).
 pub fn undamped(mut s: ModelFile) -> ModelFile {
     for b in &mut s.bodies {
         b.joint.damping = None;
+        if b.parent == "ground" {
+            b.joint.drive = None;
+        }
         if let Some(f) = &mut b.flex {
             f.damping_ratio = None;
         }

@@ -51,13 +51,15 @@ pub(super) fn build_drives(
     let specs: Vec<HingeDriveSpec> = match &j.drive {
         None => return Ok(vec![HingeDrive::Free; nu]),
         Some(DriveSpecs::One(d)) if nu == 1 => vec![d.clone()],
-        Some(DriveSpecs::One(_)) => return Err(err(
-            format!("{path}.drive"),
-            format!(
+        Some(DriveSpecs::One(_)) => {
+            return Err(err(
+                format!("{path}.drive"),
+                format!(
                 "expected a list of {nu} drives (one per speed) for a {} hinge, found one table",
                 j.kind.name()
             ),
-        )),
+            ))
+        }
         Some(DriveSpecs::PerSpeed(v)) if v.len() == nu => v.clone(),
         Some(DriveSpecs::PerSpeed(v)) => {
             return Err(err(
