@@ -581,3 +581,38 @@ fn analyses_treat_prescribed_coordinates_as_constrained() {
         * std::f64::consts::PI;
     assert!(w_free > want * 1.1, "free base: {w_free}");
 }
+
+/// A table profile read from a CSV file next to the model file: the
+/// coordinate starts on the table and passes through its knots (the
+/// spline interpolates them: round-off, 1e-12), with the rate and
+/// acceleration of the spline in the dynamics.
+#[test]
+fn table_profile_from_a_csv_file() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("drives_table");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("profile.csv"),
+        "# a swing\nt,q\n0.0,0.2\n1.0,0.5\n2.0,-0.1\n3.0,0.0\n",
+    )
+    .unwrap();
+    let text = ROTOR.replace(
+        "axis = [0.0, 0.0, 1.0]",
+        "axis = [0.0, 0.0, 1.0]\ndrive = { mode = \"prescribed\", profile = \"table\", file = \"profile.csv\" }",
+    );
+    std::fs::write(dir.join("rotor.toml"), text).unwrap();
+    let m = Model::from_file(&dir.join("rotor.toml")).unwrap();
+    assert_eq!(m.bodies[0].joint.q0, vec![0.2]);
+    let mut sim = Simulation::new(m);
+    for (t, q) in [(1.0, 0.5), (2.0, -0.1), (3.0, 0.0)] {
+        sim.advance_to(t).unwrap();
+        assert!(
+            (sim.state().x[0] - q).abs() < 1e-12,
+            "q({t}) = {}",
+            sim.state().x[0]
+        );
+    }
+    std::fs::write(dir.join("profile.csv"), "t,q\n0.0,0.2\n1.0\n").unwrap();
+    let e = Model::from_file(&dir.join("rotor.toml")).unwrap_err();
+    assert_eq!(e.path, "body[0].joint.drive.file", "{e}");
+    assert!(e.message.contains("line 3"), "{e}");
+}

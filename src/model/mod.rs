@@ -83,7 +83,9 @@ fn read_data_file(
 /// in "data/array.json" at inertia: expected …`.
 pub fn inline_data_files(spec: &mut ModelFile, model_path: &Path) -> Result<(), ModelError> {
     let mut budget = limits::MAX_DATA_BYTES_TOTAL;
-    inline_flex_files(spec, model_path, &mut budget)
+    inline_flex_files(spec, model_path, &mut budget)?;
+    let dir = model_path.parent().unwrap_or(Path::new("."));
+    build::drive_tables::inline_drive_tables(spec, dir, &mut budget)
 }
 
 /// The data file of a field that has an inline form too (`nodal` and

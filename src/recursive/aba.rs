@@ -203,7 +203,7 @@ fn body_forces(model: &Model, ws: &mut Workspace, j: usize, x: &[f64], load: Loa
         }
     }
     if b.any_prescribed {
-        // Hybrid dynamics, eq. (R24): the prescribed columns leave `S`.
+        // Hybrid dynamics, eq. (R27): the prescribed columns leave `S`.
         b.s_free = b.s;
         for k in 0..jt.nu {
             if b.prescribed[k] {
@@ -253,7 +253,7 @@ fn inward_body(model: &Model, ws: &mut Workspace, j: usize) -> Result<(), Dynami
     }
     let ia = b.ia - b.u_mat * b.d_inv * b.u_mat.transpose();
     let pa = if b.any_prescribed {
-        // The known accelerations join the bias, eq. (R25).
+        // The known accelerations join the bias, eq. (R28).
         let zeta = b.zeta + b.s * b.ud_known;
         b.pa + ia * zeta + b.u_mat * (b.d_inv * free_part(b.u_vec, &b.prescribed))
     } else {
@@ -324,7 +324,7 @@ fn accelerate_body(model: &Model, ws: &mut Workspace, j: usize) {
                 ws.zdot[body.u_offset + k] = ud[k];
             }
         }
-        // The force a prescribed coordinate needs, eq. (R26):
+        // The force a prescribed coordinate needs, eq. (R29):
         // τ_k = s_kᵀ (I^a a + p^a) − Q_k = s_kᵀ I^a a − u_k.
         let ia_a = b.ia * a;
         for k in 0..body.joint.nu {

@@ -68,7 +68,7 @@ pub trait Formulation {
 
 /// State derivative `ẋ = f(x, inputs)` of any formulation, eq. (7.3),
 /// with the hinge drives' power `Σ τ_drive,k u_k` added to the motors'
-/// (eq. (8.4)). Allocation-free.
+/// (eq. (7.14)). Allocation-free.
 pub fn derivative<F: Formulation + ?Sized>(
     f: &mut F,
     model: &Model,

@@ -257,8 +257,12 @@ fn build_profile(fp: &str, d: &HingeDriveSpec) -> Result<Profile, ModelError> {
         }
         Some("table") => {
             unused(fp, d, &["profile", "table", "file"], "a table profile")?;
-            let rows = d.table.as_ref().ok_or_else(|| {
-                err(format!("{fp}.table"), "expected rows [t, q] (or a file), found none")
+let rows = d.table.as_ref().ok_or_else(|| match d.file {
+                Some(_) => err(
+                    format!("{fp}.file"),
+                    "expected the file to be read with the model file (Model::from_file), found it unread",
+                ),
+                None => err(format!("{fp}.table"), "expected rows [t, q] (or a file), found none"),
             })?;
             check_table(&format!("{fp}.table"), rows)?;
             Ok(Profile::Table(Spline::new(rows)))

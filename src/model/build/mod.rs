@@ -6,6 +6,7 @@
 
 mod bodies;
 mod devices;
+pub(crate) mod drive_tables;
 mod drives;
 mod fields;
 mod joints;
