@@ -369,7 +369,8 @@ fn push_drive_variables(v: &mut Vec<Variable>, model: &Model) {
         let kind = b.joint.kind.name();
         for k in 0..b.joint.nu {
             let how = match &b.joint.drives[k] {
-                HingeDrive::Free => "the actuator input",
+                HingeDrive::Free if b.joint.actuated => "the actuator input",
+                HingeDrive::Free => "not actuated: 0",
                 HingeDrive::Prescribed(_) => "required by the prescribed motion",
                 HingeDrive::Servo(_) => "the servo's output",
             };

@@ -69,7 +69,7 @@ pub fn global_matrices(
     };
     let mut springs = DVector::zeros(nu);
     for (j, b) in model.bodies.iter().enumerate() {
-        hinge_terms(b, x, inputs, &mut f);
+        hinge_terms(b, x, l.nq, inputs, &mut f);
         rigid_loads(model, ws, j, inputs, &mut f.q_ext);
         flexible_terms(model, ws, x, j, &mut f);
     }
@@ -132,8 +132,8 @@ fn gyroscopic_matrices(model: &Model, ws: &Workspace, x: &[f64]) -> (DMatrix<f64
 }
 
 /// The hinge of body `b`: spring stiffness, damping and deflection `δ` and
-/// the actuator torques (eq. (3.4)–(3.5)).
-fn hinge_terms(b: &Body, x: &[f64], inputs: &Inputs, f: &mut ForceTerms) {
+/// the drives' forces (eq. (3.4)–(3.5), (7.12)).
+fn hinge_terms(b: &Body, x: &[f64], nq: usize, inputs: &Inputs, f: &mut ForceTerms) {
     let jt = &b.joint;
     let mut dd = [0.0; crate::hinge::MAX_HINGE_SPEEDS];
     hinge_deflection(jt, &x[b.q_offset..b.q_offset + jt.nq], &mut dd);
@@ -142,9 +142,8 @@ fn hinge_terms(b: &Body, x: &[f64], inputs: &Inputs, f: &mut ForceTerms) {
         f.k[(idx, idx)] = jt.stiffness[kk];
         f.d[(idx, idx)] = jt.damping[kk];
         f.defl[idx] = dd[kk];
-        if jt.actuated {
-            f.q_ext[idx] += inputs.tau[idx];
-        }
+        let (q, u) = (&x[b.q_offset..b.q_offset + jt.nq], &x[nq + b.u_offset..]);
+        f.q_ext[idx] += crate::system::drive::hinge_drive_force(jt, kk, idx, q, u, inputs);
     }
 }
 

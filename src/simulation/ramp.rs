@@ -23,6 +23,8 @@ fn values(w: &Inputs) -> impl Iterator<Item = &f64> {
         .chain(&w.omega_cmd)
         .chain(&w.omega_dot_cmd)
         .chain(&w.tau)
+        .chain(&w.u_cmd)
+        .chain(&w.q_cmd)
         .chain(w.f_ext.iter().flat_map(|v| v.iter()))
         .chain(w.t_ext.iter().flat_map(|v| v.iter()))
 }
@@ -35,6 +37,8 @@ fn values_mut(w: &mut Inputs) -> impl Iterator<Item = &mut f64> {
         .chain(w.omega_cmd.iter_mut())
         .chain(w.omega_dot_cmd.iter_mut())
         .chain(w.tau.iter_mut())
+        .chain(w.u_cmd.iter_mut())
+        .chain(w.q_cmd.iter_mut())
         .chain(w.f_ext.iter_mut().flat_map(|v| v.iter_mut()))
         .chain(w.t_ext.iter_mut().flat_map(|v| v.iter_mut()))
 }
