@@ -206,11 +206,20 @@ fn input_rate_jump_is_a_momentum_conserving_impulse() {
     let idx = m.bodies[m.body_index("arm").unwrap()].u_offset;
     let mut sim = Simulation::new(m);
     sim.advance_to(0.2).unwrap();
-    let h0 = sim.quantities().unwrap().h_N;
+    let l = sim.layout();
+    let q0 = sim.quantities().unwrap();
+    let (h0, b0) = (q0.h_N, q0.energy() - sim.state().x[l.w_motor()]);
     sim.inputs_mut().u_cmd[idx] = 1.5;
     sim.inputs_changed().unwrap();
     let q = sim.quantities().unwrap();
-    let l = sim.layout();
+    // The impulsive work is in W_motor: E − W_motor is unchanged (round-off
+    // of the O(10 J) kinetic energy).
+    let b1 = q.energy() - sim.state().x[l.w_motor()];
+    assert!(
+        q.kinetic > 1.0 && (b1 - b0).abs() < 1e-12 * q.kinetic,
+        "Δ(E − W) = {:e}",
+        b1 - b0
+    );
     assert!(
         (q.h_N - h0).norm() < 1e-12 * 30.0,
         "ΔH = {:e}",
