@@ -185,15 +185,17 @@ fn spin_up_profile_is_followed() {
 fn free_floating_base_with_prescribed_joint_conserves_momentum() {
     let mut sim = Simulation::new(build(&robot(spin_up(2.0, 3.0))));
     let scale = 40.0;
-    let mut turned = 0.0f64;
+    let (mut turned, mut worst) = (0.0f64, 0.0f64);
     for n in 1..=10 {
         sim.advance_to(0.5 * n as f64).unwrap();
         let q = sim.quantities().unwrap();
+        worst = worst.max(q.h_N.norm().max(q.p_N.norm()) / scale);
         assert!(q.h_N.norm() < 1e-10 * scale, "|H| = {:e}", q.h_N.norm());
         assert!(q.p_N.norm() < 1e-10 * scale, "|p| = {:e}", q.p_N.norm());
         let l = sim.layout();
         turned = turned.max(sim.state().x[l.nq + 5].abs());
     }
+    println!("prescribed joint on a free base: max(|H|, |p|)/40 = {worst:.2e}, base rate up to {turned:.3}");
     assert!(turned > 0.05, "the base's rate {turned} shows no reaction");
 }
 
@@ -212,13 +214,20 @@ fn input_rate_jump_is_a_momentum_conserving_impulse() {
     sim.inputs_mut().u_cmd[idx] = 1.5;
     sim.inputs_changed().unwrap();
     let q = sim.quantities().unwrap();
-    // The impulsive work is in W_motor: E − W_motor is unchanged (round-off
-    // of the O(10 J) kinetic energy).
+    // The impulsive work is booked in W_motor: E − W_motor is unchanged
+    // (round-off of the O(10 J) kinetic energy). This checks the booking is
+    // applied; the physics of the jump is the momentum check below.
     let b1 = q.energy() - sim.state().x[l.w_motor()];
     assert!(
         q.kinetic > 1.0 && (b1 - b0).abs() < 1e-12 * q.kinetic,
         "Δ(E − W) = {:e}",
         b1 - b0
+    );
+    println!(
+        "u_cmd impulse: |ΔH| = {:.2e} N m s, Δ(E − W) = {:.2e} J, T = {:.2} J",
+        (q.h_N - h0).norm(),
+        b1 - b0,
+        q.kinetic
     );
     assert!(
         (q.h_N - h0).norm() < 1e-12 * 30.0,
@@ -248,14 +257,17 @@ fn servo_step_response_has_the_documented_bandwidth() {
     let mut sim = Simulation::new(m);
     sim.inputs_mut().q_cmd[0] = 0.1;
     let wd = w * (1.0 - z * z).sqrt();
+    let mut worst = 0.0f64;
     for n in 1..=30 {
         let t = 0.2 * n as f64;
         sim.advance_to(t).unwrap();
         let env = (-z * w * t).exp();
         let want = 0.1 * (1.0 - env * ((wd * t).cos() + z * w / wd * (wd * t).sin()));
         let q = sim.state().x[0];
+        worst = worst.max((q - want).abs());
         assert!((q - want).abs() < 1e-8, "q({t}) = {q}, analytic {want}");
     }
+    println!("servo step response: max |q − q_analytic| = {worst:.2e} rad");
 }
 
 /// The default servo inertia is the body's own about the axis.
@@ -332,18 +344,20 @@ fn energy_balance_holds_with_prescribed_and_servo_drives() {
         }
         let l = sim.layout();
         let b0 = sim.quantities().unwrap().energy() - sim.state().x[l.w_motor()];
-        let mut tmax = 0.0f64;
+        let (mut tmax, mut worst) = (0.0f64, 0.0f64);
         for n in 1..=10 {
             sim.advance_to(0.5 * n as f64).unwrap();
             let q = sim.quantities().unwrap();
             tmax = tmax.max(q.kinetic);
             let b = q.energy() - sim.state().x[l.w_motor()];
+            worst = worst.max((b - b0).abs() / tmax.max(1.0));
             assert!(
                 (b - b0).abs() < 1e-9 * tmax.max(1.0),
                 "{label}: Δ(E − W) = {:e}",
                 b - b0
             );
         }
+        println!("{label}: max |Δ(E − W_motor)| / T_max = {worst:.2e} (T_max = {tmax:.1} J)");
         assert!(tmax > 1.0, "{label}: nothing moved ({tmax})");
     }
 }
