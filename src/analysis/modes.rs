@@ -124,11 +124,15 @@ pub fn gyroelastic_modes(model: &Model, x: &[f64]) -> Result<Vec<Mode>, String> 
 pub fn modal_analysis(model: &Model, x: &[f64]) -> Result<ModalAnalysis, String> {
     let mut ws = Workspace::new(model);
     let gm = global_matrices(model, &mut ws, x, &Inputs::new(model)).map_err(|e| e.to_string())?;
-    let labels = super::deflection_labels(model);
-    // The velocity- and state-dependent forces linearized (eq. (A.1)).
+    // The velocity- and state-dependent forces linearized (eq. (A.1)),
+    // folded into the damping and stiffness before the prescribed hinge
+    // speeds are constrained, eq. (7.13).
     let v = super::moving_state::velocity_terms(model, x, &gm)?;
-    let (c, k) = (&gm.g + &gm.d + &v.c, &gm.k + &v.k);
-    quadratic_modes(&gm.m, &c, &k, &labels)
+    let (d, k) = (&gm.d + &v.c, &gm.k + &v.k);
+    let gm = crate::dynamics::GlobalMatrices { d, k, ..gm };
+    let (gm, labels) =
+        super::constrained::constrain_matrices(model, gm, super::deflection_labels(model));
+    quadratic_modes(&gm.m, &(&gm.g + &gm.d), &gm.k, &labels)
 }
 
 /// Relative round-off of the symmetric and non-symmetric eigen-solves

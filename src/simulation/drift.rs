@@ -93,7 +93,7 @@ impl DriftMonitor {
         self.h0 = q.h_N;
         self.balance0 = q.energy() - work;
         self.h = Watch {
-            on: true,
+            on: !crate::system::drive::drives_against_ground(model),
             ..Watch::default()
         };
         self.e = Watch {
@@ -119,8 +119,11 @@ impl DriftMonitor {
         if inputs.any_external_load() {
             self.h.on = false;
         }
-        if inputs.tau.iter().any(|&t| t != 0.0) {
-            self.e.on = false;
+        // A hinge actuator's work is in `W_motor` (eq. (7.14)), so the
+        // energy balance stays watched; on a hinge to the ground its
+        // reaction is external and changes `H`.
+        if ground_hinge_actuated(model, inputs) {
+            self.h.on = false;
         }
         self.h.scale = self.h.scale.max(q.h_N.norm()).max(self.h0.norm());
         self.e.scale = self
@@ -159,4 +162,13 @@ impl DriftMonitor {
         };
         !std::mem::replace(&mut w.warned, true)
     }
+}
+
+/// Whether a hinge to the ground carries a non-zero actuator input.
+fn ground_hinge_actuated(model: &Model, inputs: &Inputs) -> bool {
+    model.bodies.iter().filter(|b| b.parent.is_none()).any(|b| {
+        inputs.tau[b.u_offset..b.u_offset + b.joint.nu]
+            .iter()
+            .any(|&t| t != 0.0)
+    })
 }

@@ -78,6 +78,7 @@ impl<'a> Outputs<'a> {
             Var::SysWMotor => x[l.w_motor()],
             Var::SysWExt => x[l.w_ext()],
             Var::SysQuatNormDrift => out.quat_norm_drift(),
+            Var::JointTauDrive(j, k) => out.sim.tau_drive[m.bodies[j].u_offset + k],
             Var::ModalEta(j, mo) => x[flex(m, j).q_offset + mo],
             Var::ModalEtaDot(j, mo) => x[l.nq + flex(m, j).u_offset + mo],
             Var::NodeDisp(j, k, i) => {
