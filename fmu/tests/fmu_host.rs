@@ -25,7 +25,7 @@ fn bus() -> Model {
 fn every_model_through_dlopen_matches_the_cli_bit_for_bit() {
     for path in models() {
         let model = shortened(&path, T_END);
-        let csv = run(model.clone(), &RunOptions::default()).unwrap();
+        let csv = cli_csv_as_fmu_steps(&model);
         let (header, expected) = parse_csv(&csv);
         let u = package(&model);
         let api = u.load();

@@ -8,13 +8,13 @@ use common::*;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common};
 use fmi::traits::FmiImport;
-use gyroflex::cli::simulate::{output_times, run, RunOptions};
+use gyroflex::cli::simulate::output_times;
 
 #[test]
 fn rust_fmi_imports_and_runs_every_model_like_the_cli() {
     for path in models() {
         let model = shortened(&path, 0.5);
-        let (_, expected) = parse_csv(&run(model.clone(), &RunOptions::default()).unwrap());
+        let (_, expected) = parse_csv(&cli_csv_as_fmu_steps(&model));
         let u = package(&model);
         let import: Fmi2Import = fmi::import::from_path(&u.fmu).unwrap();
         let md = import.model_description();

@@ -453,3 +453,19 @@ pub fn shortened(path: &Path, t_end_max: f64) -> Model {
     spec.simulation.t_end = spec.simulation.t_end.min(t_end_max);
     Model::from_spec(&spec).unwrap()
 }
+
+/// The CLI's CSV of `model` that an FMU run with `output_interval = dt_out`
+/// reproduces bit for bit: the CLI's own rows for a fixed-step method
+/// (its path is the FMU's), and the rows of `run_stepped` (every row ending
+/// a step, as the FMU steps to each communication point) for an adaptive
+/// one, whose CLI rows are dense output between larger steps.
+#[allow(dead_code)]
+pub fn cli_csv_as_fmu_steps(model: &Model) -> String {
+    use gyroflex::cli::simulate::{run, run_stepped, RunOptions};
+    let opts = RunOptions::default();
+    if model.spec.solver.method.is_adaptive() {
+        run_stepped(model.clone(), &opts).unwrap()
+    } else {
+        run(model.clone(), &opts).unwrap()
+    }
+}
