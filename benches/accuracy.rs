@@ -60,6 +60,7 @@ fn rows(case: &Case, model: Model) -> (Vec<String>, Vec<Vec<f64>>) {
         t_end: None,
         dt_out: None,
         inputs: case.inputs.map(|p| read_inputs(&root().join(p)).unwrap()),
+        ..RunOptions::default()
     };
     let mut out = Vec::new();
     Observer::silent(|obs| run_to(model, &opts, &mut out, obs)).unwrap();

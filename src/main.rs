@@ -43,6 +43,12 @@ enum Command {
         /// errors still appear).
         #[arg(short, long)]
         quiet: bool,
+        /// `steps`: every row ends an integrator step, as an FMU stepping
+        /// at the output interval (its rows reproduced bit for bit);
+        /// `dense` (default): an adaptive method's rows inside a step come
+        /// from its dense output (RK4 rows always end steps).
+        #[arg(long, value_parser = ["dense", "steps"], default_value = "dense")]
+        rows: String,
         #[command(flatten)]
         solver: simulate::SolverFlags,
     },
@@ -187,6 +193,7 @@ fn run(cli: Cli) -> Result<(), String> {
             input,
             output,
             quiet,
+            rows,
             solver,
         } => {
             let mut m = load_runnable_model(model.as_deref())?;
@@ -199,6 +206,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 t_end,
                 dt_out,
                 inputs,
+                rows_end_steps: rows == "steps",
             };
             let file = model.as_deref().map_or_else(
                 || gyroflex::examples::BUILTIN_NAME.to_string(),

@@ -309,3 +309,30 @@ fn simulate_makes_the_output_folder() {
     );
     assert!(fmu.is_file());
 }
+
+/// `simulate --rows steps` writes the rows an FMU stepping at `dt_out`
+/// reproduces (`run_stepped`), also for an adaptive method, whose default
+/// rows are dense output and differ in the last digits.
+#[test]
+fn simulate_rows_steps_are_the_fmu_rows() {
+    use gyroflex::cli::simulate::{run, run_stepped, RunOptions};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/spin_up.toml");
+    let out = gyroflex()
+        .args(["simulate", "--t-end", "1.0", "--quiet", "--rows", "steps"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let model = gyroflex::model::Model::from_file(&path).unwrap();
+    let opts = RunOptions {
+        t_end: Some(1.0),
+        ..RunOptions::default()
+    };
+    let stepped = run_stepped(model.clone(), &opts).unwrap();
+    assert_eq!(String::from_utf8(out.stdout).unwrap(), stepped);
+    assert_ne!(run(model, &opts).unwrap(), stepped);
+}

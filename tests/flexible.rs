@@ -305,6 +305,7 @@ fn space_robot_manoeuvre_moves_the_arms_and_conserves_momentum() {
         t_end: None,
         dt_out: Some(0.5),
         inputs: Some(inputs),
+        ..RunOptions::default()
     };
     let text = run(model, &opts).unwrap();
     let mut lines = text.lines();

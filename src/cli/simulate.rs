@@ -16,6 +16,11 @@ pub struct RunOptions {
     pub t_end: Option<f64>,
     pub dt_out: Option<f64>,
     pub inputs: Option<InputTable>,
+    /// Every row ends an integrator step, as an FMU stepping from one
+    /// communication point to the next (`--rows steps`): the rows an FMU
+    /// run reproduces bit for bit, whatever the method. Otherwise an
+    /// adaptive method's rows inside a step come from its dense output.
+    pub rows_end_steps: bool,
 }
 
 pub use super::progress::{Progress, RunSummary};
@@ -288,7 +293,7 @@ pub fn run_to(
     out: &mut dyn Write,
     obs: &mut Observer,
 ) -> Result<RunSummary, String> {
-    let rows = match model.solver.method.is_adaptive() {
+    let rows = match model.solver.method.is_adaptive() && !opts.rows_end_steps {
         true => Rows::Dense,
         false => Rows::EndSteps,
     };

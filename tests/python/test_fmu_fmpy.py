@@ -42,7 +42,10 @@ def fmu_dir(tmp_path_factory):
 
 
 def cli_csv(model, t_end=None):
-    args = [gyroflex_bin(), "simulate", model]
+    # Every row ending a step, as the FMU steps to each communication point
+    # (an adaptive method's default rows are dense output between its own
+    # steps; RK4's end steps either way).
+    args = [gyroflex_bin(), "simulate", model, "--rows", "steps"]
     if t_end is not None:
         args += ["--t-end", str(t_end)]
     text = subprocess.run(args, check=True, capture_output=True, text=True).stdout
