@@ -1,7 +1,30 @@
 //! `gyroflex check`: a summary of a model, its tree drawn as text.
 
-use crate::model::Model;
+use crate::model::{HingeDrive, Model, Profile};
 use std::fmt::Write as _;
+
+/// The hinge's drives other than `free`, per coordinate (`""` when all
+/// are free): `, prescribed constant_rate (q1)`, `, servo 3 rad/s (q2)`.
+fn drives(drives: &[HingeDrive]) -> String {
+    let mut out = String::new();
+    for (k, d) in drives.iter().enumerate() {
+        let what = match d {
+            HingeDrive::Free => continue,
+            HingeDrive::Prescribed(p) => format!(
+                "prescribed {}",
+                match p {
+                    Profile::Input => "by input",
+                    Profile::ConstantRate { .. } => "constant_rate",
+                    Profile::SpinUp { .. } => "spin_up",
+                    Profile::Table(_) => "table",
+                }
+            ),
+            HingeDrive::Servo(s) => format!("servo {} rad/s", s.bandwidth),
+        };
+        let _ = write!(out, ", {what} (q{})", k + 1);
+    }
+    out
+}
 
 fn draw(model: &Model, parent: Option<usize>, prefix: &str, out: &mut String) {
     let kids: Vec<usize> = (0..model.bodies.len())
@@ -42,17 +65,24 @@ fn draw(model: &Model, parent: Option<usize>, prefix: &str, out: &mut String) {
             (Some(k), Some(f)) => format!(" at node {}", f.nodes[k].name),
             _ => String::new(),
         };
+        let loads: Vec<&str> = b.loads.iter().map(|l| l.name.as_str()).collect();
         let _ = writeln!(
             out,
-            "{prefix}{}{} [{}{at}, {} dof{flex}]{}",
+            "{prefix}{}{} [{}{at}, {} dof{}{flex}]{}{}",
             if last { "└── " } else { "├── " },
             b.name,
             b.joint.kind,
             b.joint.nu,
+            drives(&b.joint.drives),
             if devs.is_empty() {
                 String::new()
             } else {
                 format!("  devices: {}", devs.join(", "))
+            },
+            if loads.is_empty() {
+                String::new()
+            } else {
+                format!("  loads: {}", loads.join(", "))
             }
         );
         let next = format!("{prefix}{}", if last { "    " } else { "│   " });
