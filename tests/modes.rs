@@ -509,3 +509,49 @@ beam = { origin = [0.5, 0.0, 0.0], length = 2.0, EI_y = 30.0, EI_z = 45.0, EA = 
     let (f_rest, f_spin) = (rest.modes[0].frequency_hz, a.modes[0].frequency_hz);
     assert!(f_spin > 1.2 * f_rest, "{f_spin} vs {f_rest}");
 }
+
+/// Issue #13 item 3: about a steadily spinning gyrostat (axisymmetric body,
+/// I₁ = I₂ = 30, I₃ = 50 kg m², an axial reaction wheel I_Ws = 0.8 at
+/// Ω₀ = 150 rad/s, spinning at ω₃ = 1 rad/s, an arbitrary attitude) on a
+/// spherical and on a free hinge, `modes` finds exactly one mode, Euler's
+/// nutation `λ = |(I₃ − I₁) ω₃ + I_Ws (ω₃ + Ω₀)| / I₁` to 1e-9, and every
+/// other eigenvalue zero: the attitude chart about the moving reference
+/// adds none, and the velocity stiffness of a rigid spinner is exactly zero
+/// (its finite differences' round-off dropped on the gyroscopic scale; left
+/// in, it made a spurious 1e-7 Hz "mode").
+#[test]
+fn a_spinning_gyrostat_has_its_nutation_mode_only() {
+    for (hinge, q0, u0) in [
+        ("spherical", "[0.7921180343813394, 0.19802950859533486, -0.2970442628930023, 0.49507377148833714]", "[0.0, 0.0, 1.0]"),
+        ("free", "[0.0, 0.0, 0.0, 0.7921180343813394, 0.19802950859533486, -0.2970442628930023, 0.49507377148833714]", "[0.1, 0.0, 0.0, 0.0, 0.0, 1.0]"),
+    ] {
+        let m = model(&format!(
+            r#"
+name = "gyrostat"
+[[body]]
+name = "bus"
+parent = "ground"
+mass = 100.0
+inertia = [30.0, 30.0, 50.0]
+[body.joint]
+type = "{hinge}"
+q0 = {q0}
+u0 = {u0}
+[[vscmg]]
+name = "rw"
+body = "bus"
+kind = "reaction_wheel"
+gimbal_axis = [1.0, 0.0, 0.0]
+spin_axis = [0.0, 0.0, 1.0]
+I_Ws = 0.8
+Omega0 = 150.0
+"#
+        ));
+        let a = modal_analysis(&m, &State::initial(&m).x).unwrap();
+        let lambda = ((50.0 - 30.0) * 1.0 + 0.8 * (1.0 + 150.0)) / 30.0;
+        assert_eq!(a.modes.len(), 1, "{hinge}: {:?}", a.modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>());
+        let f = a.modes[0].frequency_hz * 2.0 * PI;
+        assert!((f - lambda).abs() < 1e-9 * lambda, "{hinge}: {f} vs {lambda}");
+        assert!(a.aperiodic.is_empty(), "{hinge}: {:?}", a.aperiodic);
+    }
+}

@@ -20,9 +20,11 @@
 //! `δq` is `linearize`'s tangent of `q` (a right rotation vector per
 //! quaternion, eq. (12.1)), one per speed index. Derivatives by central
 //! differences at steps `h`, `h/2` combined by Richardson extrapolation
-//! (fourth order); entries below 1e-9 of the largest matrix entry (the
-//! differences' round-off, ~1e-12 relative) are set to zero, so a cyclic
-//! coordinate stays exactly rigid.
+//! (fourth order); entries below 1e-9 of the scale of what is
+//! differentiated (the largest of `K`, of `K_v` itself and, for `K_v`, of
+//! the gyroscopic forces `(|G| + |C_v|) |u₀|`; the differences' round-off
+//! is ~1e-12 of it) are set to zero, so a cyclic coordinate stays exactly
+//! rigid.
 
 use super::linearize::TangentChart;
 use crate::dynamics::{global_matrices, GlobalMatrices, Workspace};
@@ -121,7 +123,12 @@ pub fn velocity_terms(
         let d2 = central(0.5 * h, &mut xs)?;
         c.set_column(i, &(-(d2 * 4.0 - d1) / 3.0));
     }
-    drop_roundoff(&mut k, gm.k.amax());
+    // K_v differentiates forces of size ~(|G| + |C_v|) |u₀| per unit
+    // coordinate (gyroscopic and centrifugal), so its differences'
+    // round-off is relative to that scale too, not only to the elastic K
+    // (zero for a rigid spinner, whose K_v is then pure round-off).
+    let force_scale = (gm.g.amax() + c.amax()) * u0.amax();
+    drop_roundoff(&mut k, gm.k.amax().max(force_scale));
     drop_roundoff(&mut c, (&gm.g + &gm.d).amax());
     Ok(VelocityTerms { k, c })
 }
