@@ -401,40 +401,13 @@ fn cli_writes_the_state_space_model() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// A gyrostat: an axisymmetric body (I₁ = I₂ = 30, I₃ = 50 kg m²) with a
-/// reaction wheel on its symmetry axis, on a spherical or free hinge,
-/// spinning at ω₃ with the wheel at Ω₀ relative to the body, at an
-/// arbitrary attitude.
-fn gyrostat(hinge: &str) -> String {
-    format!(
-        r#"
-name = "gyrostat"
-[[body]]
-name = "bus"
-parent = "ground"
-mass = 100.0
-inertia = [30.0, 30.0, 50.0]
-[body.joint]
-type = "{hinge}"
-[[vscmg]]
-name = "rw"
-body = "bus"
-kind = "reaction_wheel"
-gimbal_axis = [1.0, 0.0, 0.0]
-spin_axis = [0.0, 0.0, 1.0]
-I_Ws = 0.8
-Omega0 = 150.0
-"#
-    )
-}
-
 /// The chart's rate (12.2) about a moving reference is the time derivative
 /// of the attitude error `exp(δθ(s)) = q₀⁻¹ ⊗ q(s) ⊗ exp(−ω₀ s)` (the error
 /// about `q_ref(s) = q₀ ⊗ exp(ω₀ s)`, in the operating body frame), and it
 /// vanishes at the operating point itself.
 #[test]
 fn rotation_chart_rate_follows_the_moving_reference() {
-    let model = build(&spec_from_str(&gyrostat("spherical")));
+    let model = build(&spec_from_str(&gyrostat_toml("spherical", "")));
     let l = StateLayout::of(&model);
     let q0 = quat_exp(&Vector3::new(0.4, -1.1, 0.7));
     let omega0 = Vector3::new(0.3, -0.5, 1.7);
@@ -489,7 +462,7 @@ fn rotation_chart_rate_follows_the_moving_reference() {
 #[test]
 fn spinning_gyrostat_linearizes_to_its_nutation_pair_only() {
     for hinge in ["spherical", "free"] {
-        let model = build(&spec_from_str(&gyrostat(hinge)));
+        let model = build(&spec_from_str(&gyrostat_toml(hinge, "")));
         let l = StateLayout::of(&model);
         let mut st = State::initial(&model);
         let q = if hinge == "free" { 3 } else { 0 };
@@ -498,8 +471,7 @@ fn spinning_gyrostat_linearizes_to_its_nutation_pair_only() {
         let w3 = 1.0;
         st.x[w + 2] = w3;
         let ss = linearize(&model, &st).unwrap();
-        let (i1, i3, iws, om0) = (30.0, 50.0, 0.8, 150.0);
-        let lambda = ((i3 - i1) * w3 + iws * (w3 + om0)).abs() / i1;
+        let lambda = gyrostat_nutation(w3);
         let eig = ss.a.clone().complex_eigenvalues();
         let mut oscillatory: Vec<f64> = eig
             .iter()

@@ -5,6 +5,8 @@
 //! way (nalgebra's Schur form of the 2n matrix); the sweep splits the
 //! degenerate bending pairs of an axisymmetric system.
 
+mod common;
+use common::{gyrostat_nutation, gyrostat_toml};
 use gyroflex::analysis::modes::{gyroelastic_modes, modal_analysis};
 use gyroflex::cli::modes::{parse_sweep, run_sweep};
 use gyroflex::model::{load::Format, Model};
@@ -525,30 +527,9 @@ fn a_spinning_gyrostat_has_its_nutation_mode_only() {
         ("spherical", "[0.7921180343813394, 0.19802950859533486, -0.2970442628930023, 0.49507377148833714]", "[0.0, 0.0, 1.0]"),
         ("free", "[0.0, 0.0, 0.0, 0.7921180343813394, 0.19802950859533486, -0.2970442628930023, 0.49507377148833714]", "[0.1, 0.0, 0.0, 0.0, 0.0, 1.0]"),
     ] {
-        let m = model(&format!(
-            r#"
-name = "gyrostat"
-[[body]]
-name = "bus"
-parent = "ground"
-mass = 100.0
-inertia = [30.0, 30.0, 50.0]
-[body.joint]
-type = "{hinge}"
-q0 = {q0}
-u0 = {u0}
-[[vscmg]]
-name = "rw"
-body = "bus"
-kind = "reaction_wheel"
-gimbal_axis = [1.0, 0.0, 0.0]
-spin_axis = [0.0, 0.0, 1.0]
-I_Ws = 0.8
-Omega0 = 150.0
-"#
-        ));
+        let m = model(&gyrostat_toml(hinge, &format!("q0 = {q0}\nu0 = {u0}")));
         let a = modal_analysis(&m, &State::initial(&m).x).unwrap();
-        let lambda = ((50.0 - 30.0) * 1.0 + 0.8 * (1.0 + 150.0)) / 30.0;
+        let lambda = gyrostat_nutation(1.0);
         assert_eq!(a.modes.len(), 1, "{hinge}: {:?}", a.modes.iter().map(|m| m.frequency_hz).collect::<Vec<_>>());
         let f = a.modes[0].frequency_hz * 2.0 * PI;
         assert!((f - lambda).abs() < 1e-9 * lambda, "{hinge}: {f} vs {lambda}");

@@ -118,3 +118,39 @@ pub fn random_state(model: &Model, rng: &mut Rng, scale_omega: f64) -> Vec<f64> 
 pub fn rel(a: f64, b: f64, scale: f64) -> f64 {
     (a - b).abs() / scale
 }
+
+/// A gyrostat: an axisymmetric body (I₁ = I₂ = 30, I₃ = 50 kg m²) with an
+/// axial reaction wheel (I_Ws = 0.8 kg m², Ω₀ = 150 rad/s) on a `hinge`
+/// (spherical or free) whose `[body.joint]` table ends with `joint_extra`
+/// (e.g. `q0`, `u0`). Its nutation about a spin ω₃ is
+/// `|(I₃ − I₁) ω₃ + I_Ws (ω₃ + Ω₀)| / I₁` (`GYROSTAT_NUTATION`).
+#[allow(dead_code)]
+pub fn gyrostat_toml(hinge: &str, joint_extra: &str) -> String {
+    format!(
+        r#"
+name = "gyrostat"
+[[body]]
+name = "bus"
+parent = "ground"
+mass = 100.0
+inertia = [30.0, 30.0, 50.0]
+[body.joint]
+type = "{hinge}"
+{joint_extra}
+[[vscmg]]
+name = "rw"
+body = "bus"
+kind = "reaction_wheel"
+gimbal_axis = [1.0, 0.0, 0.0]
+spin_axis = [0.0, 0.0, 1.0]
+I_Ws = 0.8
+Omega0 = 150.0
+"#
+    )
+}
+
+/// The nutation rate of [`gyrostat_toml`] spinning at `w3` [rad/s].
+#[allow(dead_code)]
+pub fn gyrostat_nutation(w3: f64) -> f64 {
+    ((50.0 - 30.0) * w3 + 0.8 * (w3 + 150.0)).abs() / 30.0
+}
