@@ -44,7 +44,7 @@ pub enum Var {
     SysV,
     SysE,
     SysWMotor,
-    /// Work of the external loads since the start (docs/derivation.md (14.5)).
+    /// Work of the external loads since the start (docs/derivation.md (13.5)).
     SysWExt,
     SysQuatNormDrift,
     /// Modal coordinate and rate of flexible body `j`, mode `m`.

@@ -1,4 +1,4 @@
-//! Point loads (docs/derivation.md §14, docs/recursive.md §10): forces and
+//! Point loads (docs/derivation.md §13, docs/recursive.md §10): forces and
 //! torques at a node of a flexible body or a point of a rigid body, in the
 //! body or the inertial frame. Their generalized force is Φᵀ F + Ψᵀ T on the
 //! modes and F, r × F + T on the rigid speeds; a free body's accelerations

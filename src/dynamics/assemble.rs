@@ -139,7 +139,7 @@ pub fn generalized_forces(model: &Model, ws: &mut Workspace, x: &[f64], inputs: 
         ws.qz[nu + i] = -dk.g_N.dot(&dk.hdot_bias_N) + ug;
         ws.qz[nu + nd + i] = -dk.wheel_bias + us;
     }
-    // Point loads, eq. (14.3), and the external loads' power, eq. (14.5).
+    // Point loads, eq. (13.3), and the external loads' power, eq. (13.5).
     let mut qz = std::mem::take(&mut ws.qz);
     ws.ext_power = super::point_loads::add_point_loads(model, ws, inputs, &mut qz);
     ws.qz = qz;

@@ -1,14 +1,14 @@
-//! Point loads in the global-matrix formulation (docs/derivation.md §14):
+//! Point loads in the global-matrix formulation (docs/derivation.md §13):
 //! the generalized force of a force and torque at a node of a flexible
 //! body or a point of a rigid body through the point's partial velocities,
-//! eq. (14.3), and the power of all external loads, eq. (14.5).
+//! eq. (13.3), and the power of all external loads, eq. (13.5).
 
 use super::workspace::Workspace;
 use crate::model::{LoadFrame, LoadPoint, LoadSite, Model};
 use crate::system::Inputs;
 use nalgebra::{Matrix3, Vector3};
 
-/// The load's force and torque in N, eq. (14.2): `F_N = C F` for a
+/// The load's force and torque in N, eq. (13.2): `F_N = C F` for a
 /// body-fixed load (`C` the node's deformed frame, or the body's), `F` for
 /// an inertial one.
 fn in_inertial(
@@ -24,8 +24,8 @@ fn in_inertial(
 }
 
 /// Adds the generalized forces of every point load to `q` (over `z`,
-/// eq. (14.3)) from the kinematics in `ws`, and returns the power of all
-/// external loads, point and origin loads, eq. (14.5):
+/// eq. (13.3)) from the kinematics in `ws`, and returns the power of all
+/// external loads, point and origin loads, eq. (13.5):
 /// `Σ F_N·v_P + T_N·ω_P`. Allocation-free.
 pub fn add_point_loads(model: &Model, ws: &Workspace, inputs: &Inputs, q: &mut [f64]) -> f64 {
     let nu = ws.layout.nu;

@@ -183,7 +183,7 @@ pub struct Workspace {
     /// Right-hand side, then solution, of the reduced system (length `nu`;
     /// the first `hinge_free.len()` entries are used).
     pub rhs: Vec<f64>,
-    /// Power of the external loads at the last assembly, eq. (14.5).
+    /// Power of the external loads at the last assembly, eq. (13.5).
     pub ext_power: f64,
 }
 

@@ -24,7 +24,7 @@ pub enum Conserved {
     /// `|H − H₀| / max |H|` (no external load acts).
     AngularMomentum,
     /// `|(E − W) − (E₀ − W₀)| / max(|E₀ − W₀|, T, |W|)` with `W = W_motor +
-    /// W_ext` (the external loads' work counted, eq. (14.5); no hinge
+    /// W_ext` (the external loads' work counted, eq. (13.5); no hinge
     /// actuator or damper acts).
     EnergyBalance,
 }

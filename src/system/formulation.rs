@@ -67,7 +67,7 @@ pub trait Formulation {
 
     /// The power of the external loads (origin and point loads) at the
     /// state and inputs of the last [`Formulation::accelerations`] call,
-    /// `Ẇ_ext` (docs/derivation.md (14.5)).
+    /// `Ẇ_ext` (docs/derivation.md (13.5)).
     fn external_power(&self) -> f64;
 }
 

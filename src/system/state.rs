@@ -45,12 +45,12 @@ impl StateLayout {
     pub fn w_motor(&self) -> usize {
         self.nq + self.nu + 3 * self.nd
     }
-    /// Work of the external loads (origin and point loads), eq. (14.5).
+    /// Work of the external loads (origin and point loads), eq. (13.5).
     pub fn w_ext(&self) -> usize {
         self.w_motor() + 1
     }
     /// `W_motor + W_ext` of state `x`: what `E` gains by work, so that
-    /// `E − W_motor − W_ext` is conserved (eq. (14.5)).
+    /// `E − W_motor − W_ext` is conserved (eq. (13.5)).
     pub fn work_done(&self, x: &[f64]) -> f64 {
         x[self.w_motor()] + x[self.w_ext()]
     }
