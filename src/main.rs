@@ -20,38 +20,42 @@ struct Cli {
     command: Command,
 }
 
+/// The arguments of `gyroflex simulate`.
+#[derive(clap::Args)]
+struct SimulateArgs {
+    model: Option<PathBuf>,
+    /// End time [s] (default: the model's simulation.t_end).
+    #[arg(long)]
+    t_end: Option<f64>,
+    /// Output interval [s] (default: the model's simulation.dt_out).
+    #[arg(long)]
+    dt_out: Option<f64>,
+    /// CSV of inputs: `time` then input names, held between rows.
+    #[arg(long)]
+    input: Option<PathBuf>,
+    /// Output CSV (default: standard output).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// No progress line and no summary line on stderr (warnings and
+    /// errors still appear).
+    #[arg(short, long)]
+    quiet: bool,
+    /// `steps`: every row ends an integrator step, as an FMU stepping
+    /// at the output interval (its rows reproduced bit for bit);
+    /// `dense` (default): an adaptive method's rows inside a step come
+    /// from its dense output (RK4 rows always end steps).
+    #[arg(long, value_parser = ["dense", "steps"], default_value = "dense")]
+    rows: String,
+    #[command(flatten)]
+    solver: simulate::SolverFlags,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Validate a model and print a summary (built-in example without MODEL).
     Check { model: Option<PathBuf> },
     /// Simulate a model and write the outputs as CSV.
-    Simulate {
-        model: Option<PathBuf>,
-        /// End time [s] (default: the model's simulation.t_end).
-        #[arg(long)]
-        t_end: Option<f64>,
-        /// Output interval [s] (default: the model's simulation.dt_out).
-        #[arg(long)]
-        dt_out: Option<f64>,
-        /// CSV of inputs: `time` then input names, held between rows.
-        #[arg(long)]
-        input: Option<PathBuf>,
-        /// Output CSV (default: standard output).
-        #[arg(short, long)]
-        output: Option<PathBuf>,
-        /// No progress line and no summary line on stderr (warnings and
-        /// errors still appear).
-        #[arg(short, long)]
-        quiet: bool,
-        /// `steps`: every row ends an integrator step, as an FMU stepping
-        /// at the output interval (its rows reproduced bit for bit);
-        /// `dense` (default): an adaptive method's rows inside a step come
-        /// from its dense output (RK4 rows always end steps).
-        #[arg(long, value_parser = ["dense", "steps"], default_value = "dense")]
-        rows: String,
-        #[command(flatten)]
-        solver: simulate::SolverFlags,
-    },
+    Simulate(SimulateArgs),
     /// Package a model as an FMI 2.0 co-simulation FMU (built-in example
     /// without MODEL).
     Build {
@@ -179,6 +183,32 @@ enum Command {
     },
 }
 
+/// The model file's name for messages (the built-in example's without one).
+fn file_label(model: Option<&std::path::Path>) -> String {
+    model.map_or_else(
+        || gyroflex::examples::BUILTIN_NAME.to_string(),
+        |p| p.display().to_string(),
+    )
+}
+
+/// `gyroflex simulate`.
+fn simulate_command(a: SimulateArgs) -> Result<(), String> {
+    let mut m = load_runnable_model(a.model.as_deref())?;
+    a.solver.apply(&mut m)?;
+    let inputs = match a.input {
+        Some(p) => Some(gyroflex::csv::read_inputs(&p)?),
+        None => None,
+    };
+    let opts = simulate::RunOptions {
+        t_end: a.t_end,
+        dt_out: a.dt_out,
+        inputs,
+        rows_end_steps: a.rows == "steps",
+    };
+    let file = file_label(a.model.as_deref());
+    simulate::command(m, &file, &opts, a.output.as_deref(), a.quiet)
+}
+
 fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         Command::Check { model } => {
@@ -186,44 +216,14 @@ fn run(cli: Cli) -> Result<(), String> {
             emit(&check::summary(&m));
             Ok(())
         }
-        Command::Simulate {
-            model,
-            t_end,
-            dt_out,
-            input,
-            output,
-            quiet,
-            rows,
-            solver,
-        } => {
-            let mut m = load_runnable_model(model.as_deref())?;
-            solver.apply(&mut m)?;
-            let inputs = match input {
-                Some(p) => Some(gyroflex::csv::read_inputs(&p)?),
-                None => None,
-            };
-            let opts = simulate::RunOptions {
-                t_end,
-                dt_out,
-                inputs,
-                rows_end_steps: rows == "steps",
-            };
-            let file = model.as_deref().map_or_else(
-                || gyroflex::examples::BUILTIN_NAME.to_string(),
-                |p| p.display().to_string(),
-            );
-            simulate::command(m, &file, &opts, output.as_deref(), quiet)
-        }
+        Command::Simulate(args) => simulate_command(args),
         Command::Build {
             model,
             output,
             library,
         } => {
             let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
-            let file = model.as_deref().map_or_else(
-                || gyroflex::examples::BUILTIN_NAME.to_string(),
-                |p| p.display().to_string(),
-            );
+            let file = file_label(model.as_deref());
             eprintln!(
                 "{}",
                 build::run(&m, &file, output.as_deref(), library.as_deref())?
@@ -240,10 +240,7 @@ fn run(cli: Cli) -> Result<(), String> {
             library,
         } => {
             let m = load_model(model.as_deref()).map_err(|e| e.to_string())?;
-            let file = model.as_deref().map_or_else(
-                || gyroflex::examples::BUILTIN_NAME.to_string(),
-                |p| p.display().to_string(),
-            );
+            let file = file_label(model.as_deref());
             let args = ssp::SspArgs {
                 controller: &controller,
                 out: &output,
