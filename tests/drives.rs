@@ -639,3 +639,34 @@ fn table_profile_from_a_csv_file() {
     assert_eq!(e.path, "body[0].joint.drive.file", "{e}");
     assert!(e.message.contains("line 3"), "{e}");
 }
+
+/// A rotor alone on a servo hinge whose `inertia` is its own: `matrices`
+/// and `modes` carry the servo's gains (eq. (7.15)), so there is one mode,
+/// at `ω_bw` with damping ratio `ζ` (1e-9), and (6.4) still holds at the
+/// state (the tests of tests/matrices.rs check that on every example,
+/// the space robot's servo joints included). Before, the servo was only a
+/// force in `Q_ext` and `modes` saw a free rotor (no mode).
+#[test]
+fn modes_see_a_servo_as_its_stiffness_and_damping() {
+    let (w, z) = (2.0, 0.3);
+    let m = build(&rotor(servo(w, z, None, Some(ROTOR_INERTIA))));
+    let x = gyroflex::system::State::initial(&m).x;
+    let a = gyroflex::analysis::modes::modal_analysis(&m, &x).unwrap();
+    assert_eq!(a.modes.len(), 1, "{:?}", a.modes.len());
+    let mode = &a.modes[0];
+    let wn = mode.natural_frequency_hz * 2.0 * std::f64::consts::PI;
+    assert!((wn - w).abs() < 1e-9 * w, "{wn} vs {w}");
+    assert!(
+        (mode.damping_ratio - z).abs() < 1e-9,
+        "{}",
+        mode.damping_ratio
+    );
+    // Saturated (a command far away with a small limit): no stiffness.
+    let m = build(&rotor(servo(w, z, Some(1e-6), Some(ROTOR_INERTIA))));
+    let mut ws = gyroflex::dynamics::Workspace::new(&m);
+    let mut inputs = gyroflex::system::Inputs::new(&m);
+    inputs.q_cmd[0] = 10.0;
+    let gm = gyroflex::dynamics::global_matrices(&m, &mut ws, &x, &inputs).unwrap();
+    assert_eq!(gm.k[(0, 0)], 0.0);
+    assert_eq!(gm.q_ext[0], 1e-6);
+}

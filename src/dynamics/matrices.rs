@@ -146,6 +146,14 @@ fn hinge_terms(b: &Body, x: &[f64], nq: usize, inputs: &Inputs, f: &mut ForceTer
         f.defl[idx] = dd[kk];
         let (q, u) = (&x[b.q_offset..b.q_offset + jt.nq], &x[nq + b.u_offset..]);
         f.q_ext[idx] += crate::system::drive::hinge_drive_force(jt, kk, idx, q, u, inputs);
+        // An unsaturated servo's gains are a stiffness and a damping of its
+        // coordinate (eq. (7.15)); `Q_ext` keeps the rest, so that (6.4)
+        // holds at the state.
+        if let Some((k_s, c_s)) = crate::system::drive::servo_gains(jt, kk, idx, q, u, inputs) {
+            f.k[(idx, idx)] += k_s;
+            f.d[(idx, idx)] += c_s;
+            f.q_ext[idx] += k_s * dd[kk] + c_s * u[kk];
+        }
     }
 }
 

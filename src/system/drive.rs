@@ -83,6 +83,30 @@ pub fn hinge_drive_force(
     }
 }
 
+/// The stiffness `m_eff ω²` and damping `2 ζ ω m_eff` of an unsaturated
+/// servo on coordinate `k` of hinge `j` at `q`, `u` (eq. (7.15): the
+/// derivatives of (7.12) away from its limit); `None` for other drives
+/// and for a servo at its limit, whose force does not depend on the state.
+pub fn servo_gains(
+    j: &Joint,
+    k: usize,
+    idx: usize,
+    q: &[f64],
+    u: &[f64],
+    inputs: &Inputs,
+) -> Option<(f64, f64)> {
+    let HingeDrive::Servo(s) = &j.drives[k] else {
+        return None;
+    };
+    let ff = if j.actuated { inputs.tau[idx] } else { 0.0 };
+    let tau = hinge_servo(s, inputs.q_cmd[idx], inputs.u_cmd[idx], q[k], u[k], ff);
+    if tau.abs() >= s.limit {
+        return None;
+    }
+    let (w, m) = (s.bandwidth, s.inertia.unwrap_or(0.0));
+    Some((m * w * w, 2.0 * s.damping_ratio * w * m))
+}
+
 /// The known acceleration of a prescribed coordinate at time `t`: the
 /// profile's `u̇(t − t_start)` (eq. (7.9)–(7.11)), 0 for an `input`
 /// profile (the rate is held between communication points, eq. (7.8)).
