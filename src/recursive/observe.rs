@@ -34,6 +34,33 @@ fn offset(x: &nalgebra::Matrix6<f64>) -> Vector3<f64> {
 }
 
 /// Fills `out` at state `x`, which the last `accelerations` call used.
+/// Spatial velocity `[ω; v_B]` of body `j` in its own frame from its
+/// carrier's `v_c` (the parent's, in the parent's components):
+/// `V_B = X V_c + S u + Σ N_c,m η̇_m` (eq. (R3), (R21), (R26)).
+pub(super) fn spatial_velocity(
+    model: &Model,
+    ws: &Workspace,
+    j: usize,
+    x: &[f64],
+    v_c: &Vector6<f64>,
+) -> Vector6<f64> {
+    let l = ws.layout;
+    let body = &model.bodies[j];
+    let b = &ws.bodies[j];
+    let u = &x[l.nq + body.u_offset..l.nq + body.u_offset + body.joint.nu];
+    let mut v = b.x * v_c;
+    for (k, uk) in u.iter().enumerate() {
+        v += b.s.column(k) * *uk;
+    }
+    if let (Some(p), Some(_)) = (body.parent, b.parent_flex) {
+        let f = model.bodies[p].flex.as_ref().unwrap();
+        for (m, c) in ws.node_cols[j].iter().enumerate() {
+            v += c * x[l.nq + f.u_offset + m];
+        }
+    }
+    v
+}
+
 pub(super) fn motion(model: &Model, ws: &Workspace, x: &[f64], out: &mut Motion) {
     let l = ws.layout;
     for (j, body) in model.bodies.iter().enumerate() {
@@ -57,18 +84,7 @@ pub(super) fn motion(model: &Model, ws: &Workspace, x: &[f64], out: &mut Motion)
                 (q, pm.r_BN_N, v_p)
             }
         };
-        // V_B = X V_P + S u + Σ N_c,m η̇_m (eq. (R3), (R21)).
-        let u = &x[l.nq + body.u_offset..l.nq + body.u_offset + jt.nu];
-        let mut v = b.x * v_c;
-        for k in 0..jt.nu {
-            v += b.s.column(k) * u[k];
-        }
-        if let (Some(p), Some(_)) = (body.parent, b.parent_flex) {
-            let f = model.bodies[p].flex.as_ref().unwrap();
-            for (m, c) in ws.node_cols[j].iter().enumerate() {
-                v += c * x[l.nq + f.u_offset + m];
-            }
-        }
+        let v = spatial_velocity(model, ws, j, x, &v_c);
         // Frames along the hinge, as (R1): q_N_B = q_c q_P_Fm q_Fm_F q_B_Fᵀ.
         let q_N_B = quat_mul(
             &quat_mul(&quat_mul(&q_c, &jt.q_P_Fm), &b.hinge.q_Fm_F),

@@ -11,28 +11,14 @@ use crate::model::{LoadFrame, LoadPoint, LoadSite, Model};
 use crate::system::Inputs;
 use nalgebra::{Matrix3, Vector3, Vector6};
 
-/// Spatial velocity `[ω; v_B]` of body `j` in its frame (its parent's
-/// done), as observe.rs reads it off the passes' transforms: `V = X V_P +
-/// S u + Σ N_c,m η̇_m` (eq. (R26)).
+/// Spatial velocity `[ω; v_B]` of body `j` in its frame, its parent's
+/// done (eq. (R26)).
 fn body_velocity(model: &Model, ws: &Workspace, j: usize, x: &[f64]) -> Vector6<f64> {
-    let l = ws.layout;
-    let body = &model.bodies[j];
-    let b = &ws.bodies[j];
-    let mut v = match body.parent {
-        Some(p) => b.x * ws.bodies[p].vel,
+    let v_c = match model.bodies[j].parent {
+        Some(p) => ws.bodies[p].vel,
         None => Vector6::zeros(),
     };
-    let u = &x[l.nq + body.u_offset..l.nq + body.u_offset + body.joint.nu];
-    for (k, uk) in u.iter().enumerate() {
-        v += b.s.column(k) * *uk;
-    }
-    if let (Some(p), Some(_)) = (body.parent, b.parent_flex) {
-        let f = model.bodies[p].flex.as_ref().unwrap();
-        for (m, c) in ws.node_cols[j].iter().enumerate() {
-            v += c * x[l.nq + f.u_offset + m];
-        }
-    }
-    v
+    super::observe::spatial_velocity(model, ws, j, x, &v_c)
 }
 
 /// The load's force and torque in body components: `R F` for a
