@@ -653,6 +653,57 @@ fn documented_example_is_valid_in_both_formats() {
     assert_eq!(got, want);
 }
 
+/// A value of the right type that the nodal data's rules refuse (a
+/// negative mass, a repeated node name, a mode that moves the hinge node)
+/// is also reported in the data file, at the field in it, not at the
+/// inlined copy `body[1].flex.nodal…` that the user never wrote.
+#[test]
+fn invalid_nodal_file_data_name_the_file_and_the_field_in_it() {
+    let model = r#"
+name = "n"
+[[body]]
+name = "bus"
+parent = "ground"
+mass = 10.0
+inertia = [1.0, 1.0, 1.0]
+[body.joint]
+type = "free"
+[[body]]
+name = "panel"
+parent = "bus"
+mass = 0.0
+inertia = [0.0, 0.0, 0.0]
+[body.joint]
+type = "fixed"
+[body.flex]
+nodal_file = "nd.json"
+"#;
+    let data = |mass_b: f64, name_b: &str, phi_root: f64| {
+        format!(
+            r#"{{"nodes": [{{"name": "a", "position": [0.0, 0.0, 0.0], "mass": 1.0}},
+                          {{"name": "{name_b}", "position": [1.0, 0.0, 0.0], "mass": {mass_b:?}}}],
+                "modes": [{{"frequency": 1.0, "phi": [[0.0, {phi_root:?}, 0.0], [0.0, 1.0, 0.0]]}}]}}"#
+        )
+    };
+    let cases = [
+        (data(-2.0, "b", 0.0), "at nodes[1].mass: expected"),
+        (
+            data(2.0, "a", 0.0),
+            "at nodes[1].name: expected a unique node name",
+        ),
+        (data(2.0, "b", 0.5), "at modes"),
+    ];
+    for (json, want) in cases {
+        let dir = tempfile::tempdir().unwrap();
+        write(&dir, "nd.json", &json);
+        let p = write(&dir, "m.toml", model);
+        let e = lib_error(&p);
+        assert_eq!(e.path, "body[1].flex.nodal_file", "{e}");
+        assert!(e.message.contains("nd.json"), "{e}");
+        assert!(e.message.contains(want), "{want:?} not in: {e}");
+    }
+}
+
 /// A bad value inside a nodal data file names the model's field, the data
 /// file and the field in it, in the same "expected …, found …" words as the
 /// model file (the loader reads nodal and SID files alike).

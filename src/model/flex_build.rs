@@ -13,7 +13,7 @@ const CLAMP_TOL: f64 = 1e-9;
 /// A body from nodal data (docs/model-format.md "`[body.flex.nodal]`";
 /// docs/derivation.md §10): one particle per node, with its modal
 /// stiffness from a frequency or given (eq. (10.8)).
-fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
+pub(super) fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelError> {
     let nm = n.modes.len();
     super::limits::flex_sizes(path, "modes", nm, n.nodes.len())?;
     if n.nodes.is_empty() {

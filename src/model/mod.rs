@@ -143,7 +143,11 @@ fn inline_flex_files(
             file_instead_of_inline(&mut f.nodal_file, f.nodal.is_some(), &fp, "nodal")?
         {
             let (nodal, in_file): (schema::NodalSpec, _) = read_data(dir, &rel, &fp, budget)?;
-            limits::flex_sizes("", "modes", nodal.modes.len(), nodal.nodes.len())
+            // Validated here, as SID data are, so that an error names the
+            // file and the field in it rather than the inlined copy.
+            let body = flex_build::nodal_body("", &nodal)
+                .map_err(|e| in_file(e.path.trim_start_matches('.'), &e.message))?;
+            flex_build::constrained_modes(&body, &hinge, "nodes", "modes")
                 .map_err(|e| in_file(&e.path, &e.message))?;
             f.nodal = Some(nodal);
         }
