@@ -45,7 +45,7 @@ pub struct Drift {
     pub value: f64,
 }
 
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 struct Watch {
     /// Still conserved (no load that changes it has acted yet).
     on: bool,
@@ -56,7 +56,7 @@ struct Watch {
 }
 
 /// Reference values and the state of the warnings of one run.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct DriftMonitor {
     started: bool,
     h0: Vector3<f64>,
@@ -75,7 +75,80 @@ fn undamped(model: &Model) -> bool {
     })
 }
 
+/// Values of a [`DriftMonitor`] in a serialized state
+/// ([`DriftMonitor::to_values`]).
+pub const DRIFT_VALUES: usize = 13;
+
+impl Watch {
+    fn to_values(self) -> [f64; 4] {
+        let flag = |b: bool| if b { 1.0 } else { 0.0 };
+        [flag(self.on), flag(self.warned), self.scale, self.largest]
+    }
+
+    fn from_values(v: &[f64], what: &str) -> Result<Watch, String> {
+        let flag = |x: f64, name: &str| match x {
+            0.0 => Ok(false),
+            1.0 => Ok(true),
+            _ => Err(format!(
+                "the drift monitor's {what} {name} flag is not 0 or 1 ({x})"
+            )),
+        };
+        for (name, x) in [("scale", v[2]), ("largest drift", v[3])] {
+            if !(x.is_finite() && x >= 0.0) {
+                return Err(format!(
+                    "the drift monitor's {what} {name} is not finite and >= 0 ({x})"
+                ));
+            }
+        }
+        Ok(Watch {
+            on: flag(v[0], "watched")?,
+            warned: flag(v[1], "warned")?,
+            scale: v[2],
+            largest: v[3],
+        })
+    }
+}
+
 impl DriftMonitor {
+    /// The monitor as numbers, for a saved state (`Snapshot::to_bytes`):
+    /// started, `H₀`, the balance's reference, then each watch (watched,
+    /// warned, scale, largest drift). Restoring them makes the drift of a
+    /// restored run relative to the run's own start, not to the state it
+    /// was restored to.
+    pub fn to_values(&self) -> [f64; DRIFT_VALUES] {
+        let mut v = [0.0; DRIFT_VALUES];
+        v[0] = if self.started { 1.0 } else { 0.0 };
+        v[1..4].copy_from_slice(self.h0.as_slice());
+        v[4] = self.balance0;
+        v[5..9].copy_from_slice(&self.h.to_values());
+        v[9..13].copy_from_slice(&self.e.to_values());
+        v
+    }
+
+    /// The monitor from [`DriftMonitor::to_values`]'s numbers, refusing
+    /// values it cannot hold (bytes from elsewhere may hold anything).
+    pub fn from_values(v: &[f64; DRIFT_VALUES]) -> Result<DriftMonitor, String> {
+        let started = match v[0] {
+            0.0 => false,
+            1.0 => true,
+            x => {
+                return Err(format!(
+                    "the drift monitor's started flag is not 0 or 1 ({x})"
+                ))
+            }
+        };
+        if let Some(x) = v[1..5].iter().find(|x| !x.is_finite()) {
+            return Err(format!("the drift monitor's reference is not finite ({x})"));
+        }
+        Ok(DriftMonitor {
+            started,
+            h0: Vector3::new(v[1], v[2], v[3]),
+            balance0: v[4],
+            h: Watch::from_values(&v[5..9], "momentum")?,
+            e: Watch::from_values(&v[9..13], "energy")?,
+        })
+    }
+
     /// Forgets the reference (a new run, or a state set from outside).
     pub fn restart(&mut self) {
         *self = DriftMonitor::default();

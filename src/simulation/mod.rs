@@ -427,6 +427,7 @@ impl Simulation {
             inputs_pending: self.inputs_pending,
             quat_norm_drift: self.quat_norm_drift,
             step_size: self.integrator.step_size(),
+            drift: self.drift,
         }
     }
 
@@ -439,7 +440,7 @@ impl Simulation {
         self.inputs_pending = s.inputs_pending;
         self.quat_norm_drift = s.quat_norm_drift;
         self.evaluated = false;
-        self.drift.restart();
+        self.drift = s.drift;
         self.integrator.set_step_size(s.step_size);
         self.integrator.invalidate();
     }

@@ -1,6 +1,7 @@
 //! Everything that evolves in a simulation, as a value and as bytes (the
 //! FMU's `fmi2GetFMUstate` and serialization, docs/fmu.md).
 
+use super::drift::{DriftMonitor, DRIFT_VALUES};
 use crate::model::Model;
 use crate::system::{Inputs, State};
 use nalgebra::Vector3;
@@ -16,9 +17,12 @@ pub struct Snapshot {
     pub quat_norm_drift: f64,
     /// DOPRI5's next trial step (unused with RK4).
     pub step_size: f64,
+    /// The drift monitor's reference and watches (docs/reliability.md), so
+    /// that a restored run's drift is measured from its own start.
+    pub drift: DriftMonitor,
 }
 
-const SNAPSHOT_MAGIC: &[u8; 8] = b"GYFXSNP2";
+const SNAPSHOT_MAGIC: &[u8; 8] = b"GYFXSNP3";
 
 /// The input arrays in their serialized order.
 fn input_arrays(i: &Inputs) -> [&Vec<f64>; 6] {
@@ -57,6 +61,7 @@ impl Snapshot {
         v.push(if self.inputs_pending { 1.0 } else { 0.0 });
         v.push(self.quat_norm_drift);
         v.push(self.step_size);
+        v.extend_from_slice(&self.drift.to_values());
         let mut out = Vec::with_capacity(8 + 16 + 8 * v.len());
         out.extend_from_slice(SNAPSHOT_MAGIC);
         out.extend_from_slice(&(self.state.x.len() as u64).to_le_bytes());
@@ -75,6 +80,7 @@ impl Snapshot {
             inputs_pending: false,
             quat_norm_drift: 0.0,
             step_size: 0.0,
+            drift: DriftMonitor::default(),
         };
         if bytes.len() < 24 || &bytes[..8] != SNAPSHOT_MAGIC {
             return Err("not a gyroflex state (bad header)".into());
@@ -116,6 +122,9 @@ impl Snapshot {
         s.inputs_pending = tail[0] != 0.0;
         s.quat_norm_drift = tail[1];
         s.step_size = tail[2];
+        let mut drift = [0.0; DRIFT_VALUES];
+        fill(&mut drift);
+        s.drift = DriftMonitor::from_values(&drift)?;
         s.validate()?;
         Ok(s)
     }
@@ -181,7 +190,8 @@ mod tests {
         let bytes = snap.to_bytes();
         assert_eq!(Snapshot::from_bytes(&bytes, &model), Ok(snap.clone()));
         let nx = snap.state.x.len();
-        let n = bytes.len() / 8 - 3;
+        // Serialized values before the drift monitor's.
+        let n = bytes.len() / 8 - 3 - DRIFT_VALUES;
         let cases = [
             (0, "the time is not finite"),
             (1, "state entry 0 is not finite"),
@@ -201,5 +211,61 @@ mod tests {
         assert!(e.starts_with("the integrator step"), "{e}");
         // The pending flag (n - 3 is the last input) takes any value.
         assert!(Snapshot::from_bytes(&with_value(&bytes, n - 3, 1.0), &model).is_ok());
+    }
+    /// A snapshot carries the drift monitor: a run restored to a state of
+    /// its own past measures its drift from the run's start, as the run
+    /// that was never restored does. With the monitor restarted at the
+    /// restore (the old behaviour) the reference would be the restored
+    /// state and the two drift figures would differ.
+    #[test]
+    fn a_restored_run_keeps_the_drift_reference_of_its_start() {
+        let model = crate::examples::builtin().unwrap();
+        let mut a = Simulation::new(model.clone());
+        let mut b = Simulation::new(model.clone());
+        for sim in [&mut a, &mut b] {
+            sim.advance_to(0.5).unwrap();
+            sim.check_drift().unwrap();
+            sim.advance_to(1.0).unwrap();
+            sim.check_drift().unwrap();
+        }
+        // b goes on, returns to its state at 1 s through bytes, and both go on.
+        let saved = b.snapshot().to_bytes();
+        b.advance_to(1.5).unwrap();
+        b.restore(&Snapshot::from_bytes(&saved, &model).unwrap());
+        for sim in [&mut a, &mut b] {
+            sim.advance_to(2.0).unwrap();
+            sim.check_drift().unwrap();
+        }
+        assert_eq!(a.snapshot(), b.snapshot());
+        let [h, e] = a.largest_drift();
+        assert!(h.unwrap() > 0.0 && e.unwrap() > 0.0, "{h:?} {e:?}");
+        assert_eq!(a.largest_drift(), b.largest_drift());
+    }
+
+    /// Drift-monitor values a monitor cannot hold are refused by name.
+    #[test]
+    fn from_bytes_refuses_drift_values_a_monitor_cannot_hold() {
+        let model = crate::examples::builtin().unwrap();
+        let mut sim = Simulation::new(model.clone());
+        sim.advance_to(0.1).unwrap();
+        sim.check_drift().unwrap();
+        let bytes = sim.snapshot().to_bytes();
+        let d = bytes.len() / 8 - 3 - DRIFT_VALUES;
+        assert_eq!(
+            Snapshot::from_bytes(&bytes, &model).unwrap().drift,
+            sim.snapshot().drift
+        );
+        let cases = [
+            (d, 2.0, "the drift monitor's started flag"),
+            (d + 1, f64::NAN, "the drift monitor's reference"),
+            (d + 4, f64::INFINITY, "the drift monitor's reference"),
+            (d + 5, 0.5, "the drift monitor's momentum watched flag"),
+            (d + 7, -1.0, "the drift monitor's momentum scale"),
+            (d + 12, f64::NAN, "the drift monitor's energy largest drift"),
+        ];
+        for (at, x, want) in cases {
+            let e = Snapshot::from_bytes(&with_value(&bytes, at, x), &model).unwrap_err();
+            assert!(e.starts_with(want), "value {at} = {x}: {e}");
+        }
     }
 }

@@ -27,7 +27,10 @@ impl Instance {
                 )));
             }
         };
-        let snapshot = self.sim.snapshot();
+        let mut snapshot = self.sim.snapshot();
+        // New constants (a damping, a spring) change what is conserved: the
+        // drift monitor starts again from the retuned state.
+        snapshot.drift = Default::default();
         let mut sim = match Simulation::try_new(model) {
             Ok(s) => s,
             Err(e) => {
