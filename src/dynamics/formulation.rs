@@ -14,6 +14,9 @@ impl Formulation for Workspace {
     }
 
     fn accelerations(&mut self, model: &Model, x: &[f64], inputs: &Inputs) -> Solved {
+        if self.cluster.is_some() {
+            return super::cluster::accelerations(model, self, x, inputs);
+        }
         accelerations(model, self, x, inputs)
     }
 
@@ -69,7 +72,10 @@ impl Formulation for Workspace {
         &self.tau_drive
     }
 
-    fn motion(&self, model: &Model, _x: &[f64], out: &mut Motion) {
+    fn motion(&self, model: &Model, x: &[f64], out: &mut Motion) {
+        if self.cluster.is_some() {
+            return super::cluster::motion(model, self, x, out);
+        }
         for (o, b) in out.bodies.iter_mut().zip(&self.bodies) {
             o.q_N_B = b.q_N_B;
             o.C_N_B = b.C_N_B;

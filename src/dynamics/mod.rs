@@ -2,6 +2,7 @@
 //! [`Formulation`](crate::system::Formulation) built on them.
 
 pub mod assemble;
+pub mod cluster;
 mod field_stiffening;
 pub mod flexible;
 pub mod formulation;

@@ -213,6 +213,9 @@ pub struct Workspace {
     /// its mass terms are assembled (`flexible::add_flexible_terms`);
     /// `None` for rigid, SID and stiffened bodies.
     pub particle_invariants: Vec<Option<ModalInvariants>>,
+    /// The dedicated derivative of one rigid body with VSCMGs
+    /// (`cluster.rs`, docs/derivation.md §15) when the model is one.
+    pub cluster: Option<Box<super::cluster::RigidCluster>>,
 }
 
 impl Workspace {
@@ -358,7 +361,22 @@ impl Workspace {
                     _ => None,
                 })
                 .collect(),
+            cluster: super::cluster::RigidCluster::try_new(model).map(Box::new),
         }
+    }
+
+    /// A workspace that always takes the general path (assembly of `𝓜`
+    /// and the reduced Cholesky solve, §7), even for a rigid cluster: the
+    /// reference of `tests/rigid_cluster.rs`.
+    pub fn general(model: &Model) -> Workspace {
+        let mut ws = Workspace::new(model);
+        ws.cluster = None;
+        ws
+    }
+
+    /// Whether evaluations take the rigid cluster's path (§15).
+    pub fn uses_cluster(&self) -> bool {
+        self.cluster.is_some()
     }
 
     /// A workspace that assembles every beam and nodal body from its
