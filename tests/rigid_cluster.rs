@@ -82,7 +82,7 @@ servo = {{ gimbal_bandwidth = 20.0, wheel_bandwidth = 5.0, gimbal_torque_limit =
 
 /// Every hinge kind, with frame offsets and rotations, springs, dampers
 /// and (on one) a servo drive.
-const JOINTS: [(&str, &str); 8] = [
+const JOINTS: [(&str, &str); 9] = [
     (
         "free",
         r#"type = "free"
@@ -90,7 +90,13 @@ parent_frame = { position = [0.1, 0.2, -0.3], orientation = [0.5, 0.5, 0.5, 0.5]
 child_frame = { position = [0.3, -0.1, 0.2], orientation = [0.7071067811865476, 0.0, 0.7071067811865476, 0.0] }
 damping = [1.0, 2.0, 3.0, 0.4, 0.5, 0.6]"#,
     ),
-    ("free (bus frames)", r#"type = "free""#),
+    (
+        "free, undamped (decoupled solve (15.8))",
+        r#"type = "free"
+parent_frame = { position = [0.1, 0.2, -0.3], orientation = [0.5, 0.5, 0.5, 0.5] }
+child_frame = { position = [0.3, -0.1, 0.2], orientation = [0.7071067811865476, 0.0, 0.7071067811865476, 0.0] }"#,
+    ),
+    ("free (bus frames, (15.8))", r#"type = "free""#),
     (
         "spherical",
         r#"type = "spherical"

@@ -73,6 +73,12 @@ pub struct RigidCluster {
     translates: [bool; NH],
     /// Some hinge spring is stiff (its deflection is needed).
     springs: bool,
+    /// A free hinge without springs, dampers, actuators or drives: the
+    /// reduced system decouples about the centre of mass, eq. (15.8).
+    free_body: bool,
+    /// `C_P_Fm`, `C_B_F` (and `q_P_Fm`, `q_B_F`) are the identity.
+    fm_identity: bool,
+    f_identity: bool,
     hm: HingeMotion,
 }
 
@@ -160,6 +166,15 @@ impl RigidCluster {
             hv_n,
             translates,
             springs: jt.stiffness.iter().any(|k| *k != 0.0),
+            free_body: jt.kind == JointKind::Free
+                && !jt.actuated
+                && jt.stiffness.iter().chain(&jt.damping).all(|k| *k == 0.0)
+                && jt
+                    .drives
+                    .iter()
+                    .all(|d| *d == crate::model::HingeDrive::Free),
+            fm_identity: jt.q_P_Fm == [1.0, 0.0, 0.0, 0.0] && jt.C_P_Fm == Matrix3::identity(),
+            f_identity: jt.q_B_F == [1.0, 0.0, 0.0, 0.0] && jt.C_B_F == Matrix3::identity(),
             hm,
         })
     }
@@ -196,6 +211,38 @@ impl RigidCluster {
             vel,
             w,
             v,
+        }
+    }
+}
+
+impl RigidCluster {
+    /// [`RigidCluster::body_state`] of a free hinge, `u = [v_O (F_{j-}) | ω
+    /// (F_j)]`, without the partial velocities (eq. (15.8) needs none).
+    fn free_state(&self, model: &Model, q: &[f64], u: &[f64]) -> BodyState {
+        let jt = &model.bodies[0].joint;
+        let q_fm_f = [q[3], q[4], q[5], q[6]];
+        let q_n_f = if self.fm_identity {
+            q_fm_f
+        } else {
+            quat_mul(&jt.q_P_Fm, &q_fm_f)
+        };
+        let q_n_b = if self.f_identity {
+            q_n_f
+        } else {
+            quat_mul(&q_n_f, &quat_conj(&jt.q_B_F))
+        };
+        let c_nb = quat_to_matrix(&q_n_b);
+        let (ut, ur) = (V3::new(u[0], u[1], u[2]), V3::new(u[3], u[4], u[5]));
+        let omega = if self.f_identity { ur } else { jt.C_B_F * ur };
+        let v_o = if self.fm_identity { ut } else { jt.C_P_Fm * ut };
+        let vel = c_nb.transpose() * v_o + omega.cross(&self.e);
+        BodyState {
+            q_n_b,
+            c_nb,
+            omega,
+            vel,
+            w: [V3::zeros(); NH],
+            v: [V3::zeros(); NH],
         }
     }
 }
@@ -254,9 +301,13 @@ pub fn accelerations(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inpu
     let q = &x[body.q_offset..body.q_offset + jt.nq];
     let u = &x[l.nq..l.nq + nu];
     let mut hm = cl.hm;
-    hinge_motion(jt, q, u, &mut hm);
-    cl.hm = hm;
-    let bs = cl.body_state(model, &hm, u);
+    let bs = if cl.free_body {
+        cl.free_state(model, q, u)
+    } else {
+        hinge_motion(jt, q, u, &mut hm);
+        cl.hm = hm;
+        cl.body_state(model, &hm, u)
+    };
     let om = bs.omega;
     // Bias accelerations, eq. (15.2): the hinge's `Ḣ_ω u` (universal only).
     let al = if jt.kind == JointKind::Universal {
@@ -350,36 +401,60 @@ pub fn accelerations(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inpu
     let t_red = t_o - (ic * al + om.cross(&(ic * om)) + hdot_sum) - t_elim;
     let f_c = (c_bn * model.gravity - a_c) * body.mass;
 
-    // The reduced hinge-speed system, eq. (15.5), and its solve.
-    let mut mr = [[0.0; NH]; NH];
-    let mut rhs = [0.0; NH];
-    let mut vc = [V3::zeros(); NH];
-    let mut iw = [V3::zeros(); NH];
     let rho_c = body.r_CB_B;
-    let mut defl = [0.0; NH];
-    if cl.springs {
-        hinge_deflection(jt, q, &mut defl);
-    }
-    for a in 0..nu {
-        let (wa, va) = (bs.w[a], bs.v[a]);
-        vc[a] = va + wa.cross(&rho_c);
-        iw[a] = i_red * wa;
-        for b in 0..=a {
-            mr[a][b] = body.mass * vc[a].dot(&vc[b]) + wa.dot(&iw[b]);
+    let alpha = if cl.free_body {
+        // Decoupled about the centre of mass, eq. (15.8).
+        let Some(ch) = i_red.cholesky() else {
+            return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: 3 });
+        };
+        let alpha = ch.solve(&(t_red - rho_c.cross(&f_o)));
+        let lin = bs.c_nb * ((f_c + f_o) / body.mass - alpha.cross(&cl.r));
+        let ut = if cl.fm_identity {
+            lin
+        } else {
+            jt.C_P_Fm.transpose() * lin
+        };
+        let ur = if cl.f_identity {
+            alpha
+        } else {
+            jt.C_B_F.transpose() * alpha
+        };
+        ws.zdot[..3].copy_from_slice(ut.as_slice());
+        ws.zdot[3..6].copy_from_slice(ur.as_slice());
+        ws.tau_drive.fill(0.0);
+        alpha
+    } else {
+        // The reduced hinge-speed system, eq. (15.5), and its solve.
+        let mut mr = [[0.0; NH]; NH];
+        let mut rhs = [0.0; NH];
+        let mut vc = [V3::zeros(); NH];
+        let mut iw = [V3::zeros(); NH];
+        let mut defl = [0.0; NH];
+        if cl.springs {
+            hinge_deflection(jt, q, &mut defl);
         }
-        let drive = hinge_drive_force(jt, a, a, q, u, inputs);
-        ws.tau_drive[a] = drive;
-        rhs[a] = vc[a].dot(&f_c) + va.dot(&f_o) + wa.dot(&t_red)
-            - jt.stiffness[a] * defl[a]
-            - jt.damping[a] * u[a]
-            + drive;
-    }
-    cholesky_solve(&mut mr, &mut rhs, nu)?;
-    let mut alpha = V3::zeros();
-    for a in 0..nu {
-        ws.zdot[a] = rhs[a];
-        alpha += bs.w[a] * rhs[a];
-    }
+        for a in 0..nu {
+            let (wa, va) = (bs.w[a], bs.v[a]);
+            vc[a] = va + wa.cross(&rho_c);
+            iw[a] = i_red * wa;
+            for b in 0..=a {
+                mr[a][b] = body.mass * vc[a].dot(&vc[b]) + wa.dot(&iw[b]);
+            }
+            let drive = hinge_drive_force(jt, a, a, q, u, inputs);
+            ws.tau_drive[a] = drive;
+            rhs[a] = vc[a].dot(&f_c) + va.dot(&f_o) + wa.dot(&t_red)
+                - jt.stiffness[a] * defl[a]
+                - jt.damping[a] * u[a]
+                + drive;
+        }
+        cholesky_solve(&mut mr, &mut rhs, nu)?;
+        let mut alpha = V3::zeros();
+        for a in 0..nu {
+            ws.zdot[a] = rhs[a];
+            alpha += bs.w[a] * rhs[a];
+        }
+        alpha
+    };
     // Back substitution and required torques, eq. (15.6).
     for (i, (d, sc)) in cl.units.iter().zip(&cl.scratch).enumerate() {
         let ws_ = &mut ws.devices[i];
