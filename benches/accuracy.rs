@@ -202,6 +202,10 @@ fn measure(
 
 fn main() {
     let filter = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    if filter.as_deref() == Some("goal-errors") {
+        goal_errors();
+        return;
+    }
     let mut svg_series = Vec::new();
     let mut summary = Vec::new();
     for case in cases() {
@@ -533,6 +537,23 @@ fn process_goal(best: Option<Point>) {
             "{} {:e}: {n} derivative evaluations over the run",
             p.method.name(),
             p.value
+        );
+    }
+}
+
+/// `cargo bench --bench accuracy -- goal-errors`: the goal setting's
+/// (DOP853 at rtol 1e-10) gimbal and attitude errors against the converged
+/// reference (DOP853 at 1e-13) and its derivative evaluations, without the
+/// timings and the other cases (a few seconds).
+fn goal_errors() {
+    let case = &cases()[0];
+    let (header, reference) = rows(case, with_setting(case, Method::Dop853, 1e-13));
+    for value in [2e-10, 1e-10] {
+        let (_, a) = rows(case, with_setting(case, Method::Dop853, value));
+        let (eg, ea) = errors(&header, &a, &reference);
+        let n = evaluations(Method::Dop853, value);
+        println!(
+            "torqued bus, dop853 {value:e}: gimbal error {eg:.2e} rad (goal 1e-7), attitude error {ea:.2e} rad (goal 1e-9), {n} derivative evaluations"
         );
     }
 }
