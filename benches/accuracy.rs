@@ -405,51 +405,39 @@ fn print_spin_up_cost(case: &Case, points: &[Point]) {
     }
 }
 
-/// Floating-point operations of one global-matrix derivative of the rigid
-/// bus (`bus_4vscmg`: a free body, `n = 6` hinge speeds, `nd` VSCMGs on
-/// rigid points, every channel driven, so the reduced system of eq. (7.6)
-/// is `n × n` with `2 nd` channels eliminated), counted from the code of
-/// `dynamics::{kinematics, assemble, forward}` and `system::state` with
-/// add, subtract, multiply, divide and square root one operation each and
-/// `sin_cos` two (the libm call costs ~40 instructions: counted as work
-/// the arithmetic needs, not as its cost). Building blocks: dot3 5, cross
-/// 9, 3×3 matrix–vector 15, 3×3 product 45, outer product 9, quaternion
-/// product 28, quaternion to matrix 39, `q ⊗ [0, ω]/2` 24. Returns the
-/// total and the parts.
+/// Floating-point operations of one derivative of the rigid bus
+/// (`bus_4vscmg`: a free body, 6 hinge speeds, `nd` VSCMGs on rigid
+/// points, every channel driven), which takes the rigid cluster's path
+/// (`dynamics::cluster`, docs/derivation.md §15), counted from that code and
+/// `system::state` with add, subtract, multiply, divide and square root one
+/// operation each and `sin_cos` two (the libm call costs ~110 instructions:
+/// counted as work the arithmetic needs, not as its cost). Building blocks:
+/// dot3 5, cross 9, 3×3 matrix–vector 15, outer product 9, quaternion to
+/// matrix 39, `q ⊗ [0, ω]/2` 24. (The general path's count was 3,489,
+/// docs/solvers.md §7.) Returns the total and the parts.
 fn bus_flops(nd: usize) -> (usize, Vec<(&'static str, usize)>) {
-    let n = 6;
-    let qm = 39;
-    // Eq. (4.1): 3 quaternion products, 2 3×3 products, 2 matrices, the
-    // hinge point and body origin; (4.2)–(4.3): 12n for the relative
-    // rates, 171 for velocities and bias accelerations; (4.4): 42 per
-    // hinge speed, 12 per speed for the centre of mass; centre of mass
-    // motion 33 + 15, inertia in N (C I Cᵀ) 90.
-    let body =
-        qm + (84 + 90 + qm + 36 + 18 + 6) + (12 * n + 171) + 15 + 54 * n + (3 + 12 + 33 + 90);
-    // Eq. (5.1)–(5.5) per device: axes 15 + 24 + 24 (+ sin_cos 2),
-    // J_N 72, h 29, ω_G 6, bias 15, ḣ bias 27, wheel bias 6, the body's
-    // share 12.
-    let devices = nd * (2 + 15 + 24 + 24 + 72 + 29 + 6 + 15 + 27 + 6 + 12);
-    // Eq. (6.2): I ω-columns 15n, the n(n+1)/2 upper entries 13 each; per
-    // device its two rows 10n + 6.
-    let mass = 15 * n + 13 * n * (n + 1) / 2 + nd * (10 * n + 6);
-    // Eq. (6.3): inertia force and torque 51, per speed 24 (four dot
-    // products with the loads, zero here), hinge springs/dampers 6 per
-    // speed, per device 8.
-    let forces = 51 + 24 * n + 6 * n + 8 * nd;
-    // Eq. (7.1), (7.6): per channel 1 division, the 3 rotational rows it
-    // couples to (3 each) and their 15 entries (2 each), the recovery
-    // 2n + 1; Cholesky n(n+1)(2n+1)/6, the two triangular solves 2n².
-    let solve = 2 * nd * (1 + 9 + 30 + 2 * n + 1) + n * (n + 1) * (2 * n + 1) / 6 + 2 * n * n;
+    // The rigid cluster's derivative (docs/derivation.md §15), which the
+    // bus takes: a free hinge with identity frames, decoupled (15.8).
+    // Eq. (15.1)–(15.2): C(q) 39; v_B = Cᵀ v_O + ω × e 27; a_C^b 30.
+    let body = 39 + 27 + 30;
+    // Eq. (15.3)–(15.4) per device: sin_cos 2, axes 18, h 36, the
+    // acceleration α^b + γ̇ ω × ĝ 15, ŝ·acc 5, ḣ^b 46 and its sum 3, 𝒬_γ,
+    // 𝒬_Ω 6, the eliminated channels' torque 14, I_red += κ ŝŝᵀ 21, the
+    // back substitution (15.6) 18.
+    let devices = nd * (2 + 18 + 36 + 15 + 5 + 46 + 3 + 6 + 14 + 21 + 18);
+    // Eq. (15.5): f_C 21; τ_red (I_C α^b, ω × I_C ω, sums) 51; the origin
+    // loads' power (15.7) 11.
+    let forces = 21 + 51 + 11;
+    // Eq. (15.8): 3 × 3 Cholesky and solve 32, c × F_O 12, a and C a 33.
+    let solve = 32 + 12 + 33;
     // Eq. (7.3): quaternion rate 24, motor power 4 per device, drive
-    // power 2n.
-    let state = 24 + 4 * nd + 2 * n;
+    // power 2 per hinge speed.
+    let state = 24 + 4 * nd + 2 * 6;
     let parts = vec![
-        ("kinematics, body (4.1)-(4.4)", body),
-        ("kinematics, devices (5.1)-(5.5)", devices),
-        ("mass matrix (6.2)", mass),
-        ("generalized forces (6.3)", forces),
-        ("reduced solve (7.1), (7.6)", solve),
+        ("kinematics, body (15.1)-(15.2)", body),
+        ("devices (15.3)-(15.4), (15.6)", devices),
+        ("forces and loads (15.5), (15.7)", forces),
+        ("decoupled solve (15.8)", solve),
         ("state derivative (7.3)", state),
     ];
     (parts.iter().map(|p| p.1).sum(), parts)

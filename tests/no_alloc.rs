@@ -293,3 +293,48 @@ fn imbalance_does_not_allocate() {
         }
     }
 }
+
+/// The rigid cluster's derivative (`dynamics::cluster`, docs/derivation.md
+/// §15) allocates nothing after `Workspace::new`, on the bus (free hinge,
+/// the decoupled solve (15.8)) and on the bus with a damped spherical hinge
+/// (the general ≤ 6 × 6 solve (15.5)), for every (gimbal,
+/// wheel) pair of channel modes; and the bus does take that path.
+#[test]
+fn rigid_cluster_derivative_does_not_allocate() {
+    use gyroflex::dynamics::Workspace;
+    use gyroflex::model::Channel;
+    use gyroflex::system::{Inputs, State};
+    let modes = [
+        Channel::Torque,
+        Channel::Servo,
+        Channel::Prescribed,
+        Channel::Locked,
+    ];
+    let bus = build(&spec_named("bus_4vscmg"));
+    let mut s = spec_named("bus_4vscmg");
+    s.bodies[0].joint.kind = gyroflex::model::schema::JointKind::Spherical;
+    s.bodies[0].joint.q0 = Some(vec![1.0, 0.0, 0.0, 0.0]);
+    s.bodies[0].joint.u0 = Some(vec![0.01, -0.01, 0.005]);
+    s.bodies[0].joint.damping = Some(vec![0.1, 0.2, 0.3]);
+    let spherical = build(&s);
+    for base in [bus, spherical] {
+        for k in 0..16 {
+            let mut m = base.clone();
+            for d in &mut m.devices {
+                d.gimbal = modes[k / 4];
+                d.wheel = modes[k % 4];
+            }
+            let mut ws = Workspace::new(&m);
+            assert!(ws.uses_cluster());
+            let mut inputs = Inputs::new(&m);
+            inputs.u_g_cmd.iter_mut().for_each(|v| *v = 0.01);
+            inputs.omega_dot_cmd.iter_mut().for_each(|v| *v = 0.1);
+            let x = State::initial(&m).x;
+            let mut dx = vec![0.0; x.len()];
+            let n = allocations(|| {
+                derivative(&mut ws, &m, &inputs, &x, &mut dx).unwrap();
+            });
+            assert_eq!(n, 0, "{} ({k}): the cluster's derivative allocated", m.name);
+        }
+    }
+}

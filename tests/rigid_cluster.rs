@@ -436,3 +436,41 @@ fn goal_run_matches_the_general_path_to_the_integration_error() {
     assert!(travel > 0.5);
     assert!(dq < 5e-10 && dg < 5e-8, "{dq:e} {dg:e}");
 }
+
+/// `gyroflex simulate` of the bus over 0.5 s (RK4, 1 ms) against the bytes
+/// the general path wrote (`tests/fixtures/rigid_cluster/bus_4vscmg_general.csv`,
+/// the balanced fixture of `tests/imbalance.rs` before the cluster path,
+/// which that fixture now replaces): every one of the 113 columns agrees to
+/// `1e-13 max(|value|, 1)` (the unit floor for the conserved momenta,
+/// O(1e-14) noise, and the unit-size quaternions and axes; measured
+/// largest difference 3.3e-15). Would fail: a cluster term wrong by 1e-10
+/// relative moves the attitude or gimbal columns by more.
+#[test]
+fn simulate_output_matches_the_general_paths_fixture() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_gyroflex"))
+        .args(["simulate", "-q", &format!("{root}/models/bus_4vscmg.toml")])
+        .args(["--t-end", "0.5", "--dt-out", "0.1"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let want = std::fs::read_to_string(format!(
+        "{root}/tests/fixtures/rigid_cluster/bus_4vscmg_general.csv"
+    ))
+    .unwrap();
+    let got = String::from_utf8(out.stdout).unwrap();
+    let (mut lg, mut lw) = (got.lines(), want.lines());
+    assert_eq!(lg.next(), lw.next(), "the same columns");
+    let mut worst = 0.0f64;
+    let mut rows = 0;
+    for (a, b) in lg.zip(lw) {
+        rows += 1;
+        for (x, y) in a.split(',').zip(b.split(',')) {
+            let (x, y): (f64, f64) = (x.parse().unwrap(), y.parse().unwrap());
+            worst = worst.max((x - y).abs() / y.abs().max(1.0));
+        }
+    }
+    println!("bus, simulate 0.5 s, cluster vs the general path's fixture: {worst:.1e}");
+    assert_eq!(rows, 6);
+    assert!(worst < 1e-13, "{worst:e}");
+}

@@ -4,7 +4,7 @@
 //! block bordered by every device's gimbal and wheel channel, the device
 //! block diagonal (eq. (6.2), (15.4)) — so the driven channels are
 //! eliminated by the Schur complement on the body block in closed form
-//! (a rank-one update of a 3 × 3 inertia per device, eq. (15.5)), and one
+//! (a rank-one update of a 3 × 3 inertia per device, eq. (15.4)), and one
 //! Cholesky factorisation of at most 6 × 6 remains. Everything is in the
 //! body frame B, where the body's inertia and the devices' axes are
 //! constant or cheap (eq. (15.1)–(15.3)).
@@ -96,8 +96,8 @@ struct BodyState {
 impl RigidCluster {
     /// The cluster of `model` when it is one: a single rigid body on a
     /// hinge to the ground with no prescribed hinge coordinate, every device
-    /// on the body (rigid point) and balanced or with the simple imbalance
-    /// model absent. `None` sends the model to the general path.
+    /// on the body (rigid point) and without an imbalance table. `None`
+    /// sends the model to the general path.
     pub fn try_new(model: &Model) -> Option<RigidCluster> {
         let [body] = model.bodies.as_slice() else {
             return None;
