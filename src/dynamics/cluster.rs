@@ -255,7 +255,7 @@ fn cholesky_solve(a: &mut [[f64; NH]; NH], b: &mut [f64; NH], n: usize) -> Solve
         for k in 0..j {
             d -= a[j][k] * a[j][k];
         }
-        if !(d > 0.0) {
+        if d.is_nan() || d <= 0.0 {
             return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: j });
         }
         let d = d.sqrt();
@@ -404,6 +404,9 @@ pub fn accelerations(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inpu
     let rho_c = body.r_CB_B;
     let alpha = if cl.free_body {
         // Decoupled about the centre of mass, eq. (15.8).
+        if body.mass.is_nan() || body.mass <= 0.0 {
+            return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: 0 });
+        }
         let Some(ch) = i_red.cholesky() else {
             return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: 3 });
         };
