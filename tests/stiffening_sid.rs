@@ -10,7 +10,8 @@
 //! states, the same spin-up trajectory and the same rotating-beam
 //! frequencies; a SID body without them diverges; energy and momentum of a
 //! free-floating spinning body with a stiffened SID appendage are
-//! conserved; the recursive formulation agrees for the nodal body; and bad
+//! conserved; the recursive formulation agrees for the nodal and the SID
+//! body, and its spin-up through the SID file equals its beam's; and bad
 //! load cases are refused with one-line errors.
 
 mod common;
@@ -189,7 +190,8 @@ fn inf(v: impl IntoIterator<Item = f64>) -> f64 {
 
 /// The beam, its SID export and its nodal export give the same state
 /// accelerations at 50 random states (global formulation), and the recursive
-/// formulation gives it for the nodal body (and the beam). Tolerance
+/// formulation gives it for the nodal body, the SID body (docs/recursive.md
+/// (R36)–(R38) with the field points) and the beam. Tolerance
 /// 1e-11 relative: the three are the same Lagrangian written with
 /// different sums (particle by particle, or the mass moments of
 /// eq. (10.15) on four field points), so they differ by round-off of the
@@ -214,6 +216,8 @@ fn beam_sid_and_nodal_agree_at_random_states_in_both_formulations() {
         .into();
     let mut rws = recursive::Workspace::new(&nodal);
     let mut rws_b = recursive::Workspace::new(&beam);
+    let mut rws_s = recursive::Workspace::new(&sid);
+    let mut e_rec_sid = 0.0f64;
     for _ in 0..50 {
         let x = state(&beam, &mut rng);
         for (w, m) in ws.iter_mut().zip([&beam, &sid, &nodal, &linear]) {
@@ -221,6 +225,7 @@ fn beam_sid_and_nodal_agree_at_random_states_in_both_formulations() {
         }
         recursive::accelerations(&nodal, &mut rws, &x, &inp).unwrap();
         recursive::accelerations(&beam, &mut rws_b, &x, &inp).unwrap();
+        recursive::accelerations(&sid, &mut rws_s, &x, &inp).unwrap();
         let db = &ws[0].zdot;
         let scale = inf(db.iter().copied());
         let diff = |o: &[f64]| inf(db.iter().zip(o).map(|(a, b)| a - b)) / scale;
@@ -229,10 +234,12 @@ fn beam_sid_and_nodal_agree_at_random_states_in_both_formulations() {
         e_lin = e_lin.min(diff(&ws[3].zdot));
         e_rec = e_rec.max(diff(&rws.zdot));
         e_rec_beam = e_rec_beam.max(diff(&rws_b.zdot));
+        e_rec_sid = e_rec_sid.max(diff(&rws_s.zdot));
     }
     println!(
-        "max rel Δẋ: SID {e_sid:.2e}, nodal {e_nodal:.2e}, recursive nodal {e_rec:.2e}, recursive beam {e_rec_beam:.2e}; SID without stiffening ≥ {e_lin:.2e}"
+        "max rel Δẋ: SID {e_sid:.2e}, nodal {e_nodal:.2e}, recursive nodal {e_rec:.2e}, recursive beam {e_rec_beam:.2e}, recursive SID {e_rec_sid:.2e}; SID without stiffening ≥ {e_lin:.2e}"
     );
+    assert!(e_rec_sid < 1e-11, "recursive SID: {e_rec_sid:e}");
     assert!(e_sid < 1e-11, "SID: {e_sid:e}");
     assert!(e_nodal < 1e-11, "nodal: {e_nodal:e}");
     assert!(e_rec < 1e-11, "recursive nodal: {e_rec:e}");
@@ -283,7 +290,9 @@ fn history_diff(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
 /// without amplification over 300 outputs; measured below). The SID file
 /// read with `geometric_stiffening = false` is the linear model, which
 /// diverges (|η| > 50 before 30 s), as the beam without stiffening does
-/// (tests/spin_up.rs).
+/// (tests/spin_up.rs). The same holds in the recursion (docs/recursive.md
+/// (R36)–(R38)): its SID-file history equals its beam's to 1e-9 of the
+/// peak, and its linear SID body diverges.
 #[test]
 fn spin_up_through_sid_file_and_nodal_data_reproduces_the_stiffened_beam() {
     let dir = tempfile::tempdir().unwrap();
@@ -319,8 +328,20 @@ fn spin_up_through_sid_file_and_nodal_data_reproduces_the_stiffened_beam() {
     let (hs, fs) = eta_history(sid.clone(), Engine::global(&sid), 1, t_end);
     let (hn, fnod) = eta_history(nodal.clone(), Engine::global(&nodal), 1, t_end);
     let (hr, fr) = eta_history(nodal.clone(), Engine::recursive(&nodal).unwrap(), 1, t_end);
+    let (hrb, frb) = eta_history(beam.clone(), Engine::recursive(&beam).unwrap(), 1, t_end);
+    let (hrs, frs) = eta_history(sid.clone(), Engine::recursive(&sid).unwrap(), 1, t_end);
     let (_, fl) = eta_history(lin.clone(), Engine::global(&lin), 1, t_end);
+    let (_, frl) = eta_history(lin.clone(), Engine::recursive(&lin).unwrap(), 1, t_end);
     assert_eq!((fb, fs, fnod, fr), (None, None, None, None));
+    assert_eq!((frb, frs), (None, None));
+    // The recursion: the SID file against the beam, both recursive.
+    let drs = history_diff(&hrb, &hrs);
+    println!("spin-up 30 s in the recursion: SID file {drs:.2e} of the beam's peak; linear SID diverged at {frl:?} s");
+    assert!(drs < 1e-9, "{drs:e}");
+    assert!(
+        frl.is_some_and(|t| t < t_end),
+        "the linear SID body must diverge in the recursion"
+    );
     let (ds, dn, dr) = (
         history_diff(&hb, &hs),
         history_diff(&hb, &hn),
@@ -427,7 +448,8 @@ fn conservation(mut sim: Simulation, t_end: f64) -> ((f64, f64, f64), Vec<Vec<f6
 /// Torque-free, undamped, without gravity: a free-floating hub spinning at
 /// 2 rad/s with a VSCMG (300 rad/s) and the stiffened SID appendage (the
 /// exported oblique beam with a tip mass, hinged and swinging), and the
-/// same with the nodal export through the recursive formulation, conserve
+/// same with the nodal export and with the SID body through the recursive
+/// formulation, conserve
 /// angular and linear momentum and energy to 1e-10 over 10 s with DOPRI5 at
 /// rtol = atol = 1e-12 (the bound and argument of
 /// tests/physics_conservation.rs; the observers add the field points'
@@ -441,9 +463,16 @@ fn spinning_free_floating_body_with_stiffened_sid_appendage_conserves_momentum_a
     let nodal = build(&as_nodal(&s, 1));
     let lin = build(&as_sid(&s, 1, Some(false)));
     let t_end = 10.0;
-    let (ds, hs) = conservation(Simulation::new(sid), t_end);
+    let global = Simulation::with_engine(sid.clone(), Engine::global(&sid));
+    let (ds, hs) = conservation(global, t_end);
     let rec = Simulation::with_engine(nodal.clone(), Engine::recursive(&nodal).unwrap());
     let (dn, hn) = conservation(rec, t_end);
+    let rec_sid = Simulation::with_engine(sid.clone(), Engine::recursive(&sid).unwrap());
+    let (dr, hr) = conservation(rec_sid, t_end);
+    println!(
+        "SID (recursive): dH {:.2e} dp {:.2e} dE {:.2e}",
+        dr.0, dr.1, dr.2
+    );
     let (_, hl) = conservation(Simulation::new(lin), t_end);
     println!(
         "SID (global): dH {:.2e} dp {:.2e} dE {:.2e}",
@@ -453,15 +482,17 @@ fn spinning_free_floating_body_with_stiffened_sid_appendage_conserves_momentum_a
         "nodal (recursive): dH {:.2e} dp {:.2e} dE {:.2e}",
         dn.0, dn.1, dn.2
     );
-    for (label, d) in [("SID", ds), ("nodal", dn)] {
+    for (label, d) in [("SID", ds), ("nodal", dn), ("SID recursive", dr)] {
         assert!(d.0 < 1e-10, "{label}: angular momentum drift {:e}", d.0);
         assert!(d.1 < 1e-10, "{label}: linear momentum drift {:e}", d.1);
         assert!(d.2 < 1e-10, "{label}: energy drift {:e}", d.2);
     }
     let (d_sn, d_lin) = (history_diff(&hs, &hn), history_diff(&hs, &hl));
-    println!("modal history: nodal vs SID {d_sn:.2e}, linear vs stiffened {d_lin:.2e}");
+    let d_sr = history_diff(&hs, &hr);
+    println!("modal history: nodal vs SID {d_sn:.2e}, SID recursive vs global {d_sr:.2e}, linear vs stiffened {d_lin:.2e}");
     assert!(d_lin > 1e-3, "{d_lin:e}");
     assert!(d_sn < 1e-8, "{d_sn:e}");
+    assert!(d_sr < 1e-8, "{d_sr:e}");
 }
 
 // ---- bad geometric stiffness ----------------------------------------------

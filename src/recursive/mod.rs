@@ -29,6 +29,7 @@
 mod aba;
 mod flex;
 mod formulation;
+mod invariant_body;
 mod leaf;
 mod load;
 mod modal;

@@ -1,7 +1,9 @@
 //! A flexible body in the recursion (docs/recursive.md §5): its particle
-//! and rotary-inertia terms and modal blocks (eq. (R17)–(R19)), and the
+//! and rotary-inertia terms, or its modal invariants' (eq. (R36)–(R38)),
+//! and modal blocks (eq. (R17)–(R19)), and the
 //! condensation of its modal accelerations (eq. (R20)).
 
+use super::invariant_body::{add_invariant_terms, RigidSums};
 use super::spatial::{join, skew};
 use super::workspace::{BodyScratch, FlexScratch};
 use crate::flex::body::FlexBody;
@@ -70,7 +72,20 @@ pub(super) fn flexible_body(
             }
         }
     }
-    // Field stiffening of a nodal body from its load cases: the unit-weight
+    // A body given by modal invariants (SID form, docs/derivation.md §11):
+    // the same sums from its invariant polynomials in η, eq. (R36)–(R38).
+    if let Some(inv) = &f.invariants {
+        let mut sums = RigidSums {
+            mass: msum,
+            s: s1,
+            j: jm,
+            pn,
+            pf,
+        };
+        add_invariant_terms(inv, &w, g_B, eta, eta_d, fs, &mut sums);
+        (msum, s1, jm, pn, pf) = (sums.mass, sums.s, sums.j, sums.pn, sums.pf);
+    }
+    // Field stiffening of a nodal or SID body from its load cases: the unit-weight
     // field points of eq. (10.17), each a stiffened particle's second-order
     // terms without its linear ones (J_R = [−p̃ 1 0], J_D = [−δ̃ 0 V_D]).
     for pt in f.field_points() {
@@ -90,7 +105,8 @@ pub(super) fn flexible_body(
     }
     // Rotary inertia fixed in B, eq. (R18): h = I_r ω + Σ (IΨ)_m η̇_m.
     // The model's rotary invariants (`FlexBody::rot_*`), which
-    // `support::check_supported` has checked against the particles.
+    // `support::check_supported` has checked against the particles (zero
+    // for a SID body, whose invariants carry its rotary inertia, (R36)).
     let mut h = f.rot_inertia * w;
     for m in 0..nm {
         h += f.rot_psi[m] * eta_d[m];

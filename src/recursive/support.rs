@@ -1,5 +1,6 @@
-//! Which models the recursion handles: rigid and particle-based flexible
-//! bodies on hinges of every kind, hinges and VSCMGs on flexible nodes,
+//! Which models the recursion handles: rigid bodies and flexible bodies
+//! given by particles or by modal invariants (SID form) on hinges of every
+//! kind, hinges and VSCMGs on flexible nodes,
 //! VSCMGs on any body. Anything else is refused rather than silently
 //! ignored.
 //!
@@ -11,11 +12,12 @@
 //! uses it). On top of that, the state layout used by `system::derivative`
 //! must be exactly hinge coordinates body by body, then modal coordinates
 //! body by body, then the devices; a flexible body must carry its mass as
-//! particles with consistent dimensions, and its stored rotary invariants
-//! must be those of its particles.
+//! particles or as modal invariants (not both) with consistent dimensions,
+//! and its stored rotary invariants must be those of its particles.
 
 use super::flex::rotary_invariants;
 use crate::flex::body::{FlexBody, FlexNode, Particle};
+use crate::flex::invariants::ModalInvariants;
 use crate::model::{Body, Device, Joint, Model};
 use crate::system::StateLayout;
 use std::fmt;
@@ -238,8 +240,8 @@ fn check_device(model: &Model, d: &Device) -> Result<(), Unsupported> {
     Ok(())
 }
 
-/// A flexible body given by particles, as `docs/derivation.md` §10 and
-/// `docs/recursive.md` §5 describe it.
+/// A flexible body given by particles or by modal invariants, as
+/// `docs/derivation.md` §10–§11 and `docs/recursive.md` §5 describe it.
 fn check_flex(what: &str, f: &FlexBody) -> Result<(), Unsupported> {
     let FlexBody {
         n_modes,
@@ -269,17 +271,24 @@ fn check_flex(what: &str, f: &FlexBody) -> Result<(), Unsupported> {
         // this to compile.
     } = f;
     let nm = *n_modes;
-    // Precomputed SID-style invariants (docs/derivation.md §11) are not read
-    // by the recursion, which sums over particles.
-    if invariants.is_some() {
-        return refuse(format!(
-            "{what} is given by precomputed modal invariants (SID form); the recursion needs particles (beam or nodal data)"
-        ));
-    }
-    if particles.is_empty() && (nm > 0 || rot_inertia.amax() > 0.0) {
-        return refuse(format!(
-            "{what} is flexible without particles (its mass data are not given as particles, which the recursion reads)"
-        ));
+    // Mass data: particles (eq. (R17)–(R18)) or precomputed SID-style
+    // invariants (docs/derivation.md §11, eq. (R36)–(R38)), not both (the
+    // global engine reads the invariants alone when they are given).
+    match invariants {
+        Some(inv) => {
+            if !particles.is_empty() {
+                return refuse(format!(
+                    "{what} has both particles and modal invariants (SID form); its mass data must be one or the other"
+                ));
+            }
+            check_invariants(what, nm, inv)?;
+        }
+        None if particles.is_empty() && (nm > 0 || rot_inertia.amax() > 0.0) => {
+            return refuse(format!(
+                "{what} is flexible without particles or modal invariants (its mass data are given neither way)"
+            ));
+        }
+        None => {}
     }
     let square = |m: &nalgebra::DMatrix<f64>| m.nrows() == nm && m.ncols() == nm;
     // Field stiffening (eq. (10.17)): read by `modal.rs`, n×n per point.
@@ -324,7 +333,9 @@ fn check_flex(what: &str, f: &FlexBody) -> Result<(), Unsupported> {
         }
     }
     // The recursion uses the rotary invariants of the particles; stored
-    // invariants that differ mean rotary inertia the particles do not carry.
+    // invariants that differ mean rotary inertia the particles do not carry
+    // (a SID body has none here: its `invariants` carry it, so they must
+    // be zero).
     let (i_r, i_psi, psi_i_psi) = rotary_invariants(f);
     let scale = 1.0 + i_r.amax();
     let mut dev = (i_r - rot_inertia).amax();
@@ -342,6 +353,56 @@ fn check_flex(what: &str, f: &FlexBody) -> Result<(), Unsupported> {
     if dev.is_nan() || dev > 1e-9 * scale {
         return refuse(format!(
             "{what}: its rotary-inertia invariants are not those of its particles"
+        ));
+    }
+    Ok(())
+}
+
+/// Modal invariants the recursion can read (eq. (R36)–(R38)): every array
+/// has `n_m` modes, and the derived invariants (eq. (11.3)–(11.4)) are
+/// those of the primary ones, since the recursion reads both.
+fn check_invariants(what: &str, nm: usize, inv: &ModalInvariants) -> Result<(), Unsupported> {
+    let ModalInvariants {
+        mass,
+        first_moment,
+        inertia,
+        // Validation only (its terms are inside `inertia`, eq. (11.2)).
+        rotary_inertia,
+        shape,
+        position_shape,
+        shape_shape,
+        rotary_shape,
+        rotary_shape_shape,
+        // Derived; compared with their recomputation below.
+        moment0: _,
+        cross: _,
+        inertia1: _,
+    } = inv;
+    let dims = shape.len() == nm
+        && position_shape.len() == nm
+        && shape_shape.len() == nm * nm
+        && rotary_shape.len() == nm
+        && rotary_shape_shape.nrows() == nm
+        && rotary_shape_shape.ncols() == nm;
+    if !dims {
+        return refuse(format!(
+            "{what}: its modal invariants do not have {nm} modes"
+        ));
+    }
+    let again = ModalInvariants::new(
+        *mass,
+        *first_moment,
+        *inertia,
+        *rotary_inertia,
+        shape.clone(),
+        position_shape.clone(),
+        shape_shape.clone(),
+        rotary_shape.clone(),
+        rotary_shape_shape.clone(),
+    );
+    if again != *inv {
+        return refuse(format!(
+            "{what}: its derived modal invariants are not those of its primary ones"
         ));
     }
     Ok(())
