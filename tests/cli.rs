@@ -1,6 +1,8 @@
 //! The command line: `check` and `simulate` on the built-in example and on
 //! files, the CSV header, and inputs from a CSV held between rows.
 
+mod common;
+
 use gyroflex::model::schema::{DeviceKind, DriveMode, Formulation, JointKind, Method, ModelFile};
 use std::process::Command;
 
@@ -231,21 +233,13 @@ fn simulate_rejects_an_unknown_input_column() {
 }
 
 /// `gyroflex build` refuses a model whose chosen formulation cannot run it
-/// (the recursion on SID bodies), with the one-line
+/// (the recursion on a fully coupled wheel on a flexible node), with the one-line
 /// `error: FILE: solver.formulation: …`, and writes no FMU.
 #[test]
 fn build_refuses_a_model_the_chosen_formulation_cannot_run() {
-    let models = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
     let dir = tempfile::tempdir().unwrap();
-    std::fs::create_dir(dir.path().join("data")).unwrap();
-    for side in ["left", "right"] {
-        let f = format!("data/solar_array_{side}_sid.json");
-        std::fs::copy(models.join(&f), dir.path().join(&f)).unwrap();
-    }
-    let text = std::fs::read_to_string(models.join("bus_4vscmg_sid_arrays.toml")).unwrap();
-    assert!(text.contains("[solver]\n") && !text.contains("formulation"));
-    let text = text.replacen("[solver]\n", "[solver]\nformulation = \"recursive\"\n", 1);
-    let model = dir.path().join("sid_recursive.toml");
+    let text = common::recursion_refused_toml(Some("recursive"));
+    let model = dir.path().join("refused_recursive.toml");
     std::fs::write(&model, text).unwrap();
     // A stand-in library: the refusal comes before it would be bundled.
     let lib = dir.path().join("libgyroflex_fmu.so");

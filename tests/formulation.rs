@@ -89,8 +89,8 @@ fn recursive_runs_the_flexible_model() {
 }
 
 /// (c) `auto`: the rigid example models (1–8 bodies) run global, the
-/// flexible ones recursive — except a model with a SID body, which the
-/// recursion refuses, so global — a 20-body rigid chain recursive; the
+/// flexible ones recursive (SID bodies included, docs/recursive.md §8) —
+/// a 20-body rigid chain recursive; the
 /// thresholds are 16 bodies (rigid) and 1 body (with a flexible body).
 #[test]
 fn auto_chooses_by_size_and_support() {
@@ -101,11 +101,7 @@ fn auto_chooses_by_size_and_support() {
         let m = Model::from_file(&p).unwrap();
         assert_eq!(m.solver.formulation, Formulation::Auto, "{}", p.display());
         let flex = m.bodies.iter().any(|b| b.flex.is_some());
-        let sid = m
-            .bodies
-            .iter()
-            .any(|b| b.flex.as_ref().is_some_and(|f| f.invariants.is_some()));
-        let expected = if flex && !sid {
+        let expected = if flex {
             flexible += 1;
             "recursive"
         } else {

@@ -4,6 +4,8 @@
 //! input CSVs are read strictly; each refusal is the one line `error:
 //! FILE: FIELD: expected …, found …` (issue #11).
 
+mod common;
+
 use gyroflex::model::limits::*;
 use gyroflex::model::{Model, ModelError};
 use std::fmt::Write as _;
@@ -558,17 +560,12 @@ fn check_refuses_what_simulate_refuses_at_the_start() {
     );
 }
 
+/// A model the recursion refuses (a fully coupled wheel on a flexible
+/// node, docs/recursive.md §4) with `formulation = "recursive"`.
 #[test]
-fn the_recursive_formulation_on_a_sid_body_is_refused_by_check() {
-    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("models");
+fn the_recursive_formulation_on_a_model_it_refuses_is_refused_by_check() {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::create_dir(dir.path().join("data")).unwrap();
-    for side in ["left", "right"] {
-        let f = format!("data/solar_array_{side}_sid.json");
-        std::fs::copy(models.join(&f), dir.path().join(&f)).unwrap();
-    }
-    let text = std::fs::read_to_string(models.join("bus_4vscmg_sid_arrays.toml")).unwrap();
-    let text = text.replacen("[solver]\n", "[solver]\nformulation = \"recursive\"\n", 1);
+    let text = common::recursion_refused_toml(Some("recursive"));
     let p = write(dir.path(), "m.toml", &text);
     let line = assert_check_rejects(&p, "solver.formulation");
     assert!(line.contains("found \"recursive\""), "{line}");

@@ -388,29 +388,27 @@ fn unknown_coordinates_are_refused() {
     assert!(recursive::Workspace::try_new(&tree8(DriveMode::Servo)).is_ok());
 }
 
-/// Every example model, flexible ones included, is accepted, except a body
-/// given by precomputed SID-style invariants, which is refused naming the
-/// body (the recursion sums over particles); a flexible body whose particles
-/// are missing is refused too, rather than run as if massless.
+/// Every example model, flexible ones included (beams, nodal data and SID
+/// invariants), is accepted; a flexible body whose particles are missing
+/// (and that has no invariants) is refused rather than run as if massless,
+/// and so is one with both particles and invariants (the global engine
+/// would read the invariants alone).
 #[test]
 fn flexible_models_are_accepted_and_bodies_without_particles_refused() {
+    // Every example model, SID bodies included (docs/recursive.md (R36)–(R38)).
+    let mut sid = 0;
     for path in common::example_models() {
         let m = build(&common::spec(&path));
-        let sid = m
+        sid += m
             .bodies
             .iter()
-            .find(|b| b.flex.as_ref().is_some_and(|f| f.invariants.is_some()));
-        match (recursive::Workspace::try_new(&m), sid) {
-            (Ok(_), None) => {}
-            (Err(e), Some(b)) => assert!(
-                e.reason.contains(&b.name) && e.reason.contains("SID"),
-                "{}: {e}",
-                path.display()
-            ),
-            (Err(e), None) => panic!("{}: {e}", path.display()),
-            (Ok(_), Some(b)) => panic!("{}: SID body {} accepted", path.display(), b.name),
+            .filter(|b| b.flex.as_ref().is_some_and(|f| f.invariants.is_some()))
+            .count();
+        if let Err(e) = recursive::Workspace::try_new(&m) {
+            panic!("{}: {e}", path.display());
         }
     }
+    assert!(sid > 0, "an example model has SID bodies");
     let mut m = build(&spec_named("space_robot"));
     let j = m.body_index("upper_a").unwrap();
     m.bodies[j].flex.as_mut().unwrap().particles.clear();
@@ -418,6 +416,17 @@ fn flexible_models_are_accepted_and_bodies_without_particles_refused() {
     println!("space_robot without particles: {e}");
     assert!(
         e.reason.contains("upper_a") && e.reason.contains("particles"),
+        "{e}"
+    );
+    // Mass data given both ways (particles and invariants) are refused.
+    let mut m = build(&spec_named("space_robot"));
+    let f = m.bodies[j].flex.as_mut().unwrap();
+    f.invariants = Some(gyroflex::flex::invariants::ModalInvariants::from_particles(
+        f,
+    ));
+    let e = recursive::Workspace::try_new(&m).unwrap_err();
+    assert!(
+        e.reason.contains("both particles and modal invariants"),
         "{e}"
     );
 }

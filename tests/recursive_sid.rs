@@ -39,7 +39,12 @@ const DRIVES: [DriveMode; 3] = [DriveMode::Torque, DriveMode::Servo, DriveMode::
 /// accelerations by ≥ 1e-5 relative at these states).
 const BOUND: f64 = 1e-11;
 
-fn load_spec(name: &str, node: Option<&str>, position: Option<[f64; 3]>, frame: LoadFrame) -> LoadSpec {
+fn load_spec(
+    name: &str,
+    node: Option<&str>,
+    position: Option<[f64; 3]>,
+    frame: LoadFrame,
+) -> LoadSpec {
     LoadSpec {
         name: name.into(),
         node: node.map(Into::into),
@@ -118,7 +123,11 @@ fn assert_sid(m: &Model, stiffened: usize) {
     let mut n = 0;
     for b in &m.bodies {
         if let Some(f) = &b.flex {
-            assert!(f.invariants.is_some() && f.particles.is_empty(), "{}", b.name);
+            assert!(
+                f.invariants.is_some() && f.particles.is_empty(),
+                "{}",
+                b.name
+            );
             if f.geometric_stiffening && f.field.is_some() {
                 n += 1;
             }
@@ -204,7 +213,9 @@ fn compare(a: &Model, b: &Model, n: usize, seed: u64, global: bool) -> [f64; 4] 
             let t = ga.devices.iter().flat_map(|d| [d.u_g, d.u_s]).collect();
             (ga.zdot.clone(), t)
         };
-        let d = |r: &[f64], o: &[f64]| inf(r.iter().zip(o).map(|(p, q)| p - q)) / inf(r.iter().copied());
+        let d = |r: &[f64], o: &[f64]| {
+            inf(r.iter().zip(o).map(|(p, q)| p - q)) / inf(r.iter().copied())
+        };
         e[0] = e[0].max(d(&zref, &rws.zdot));
         e[1] = e[1].max(d(&zref[..a.nu], &rws.zdot[..a.nu]));
         let tr: Vec<f64> = rws.devices.iter().flat_map(|d| [d.u_g, d.u_s]).collect();
@@ -240,7 +251,10 @@ fn sid_tree_formulations_agree_in_every_drive_mode() {
             assert_sid(&m, n);
             assert!(m.n_loads() >= 4);
             let e = compare(&m, &m, 40, 41 + k as u64, true);
-            assert_below(&format!("SID tree {label} {drive:?}, recursive vs global"), e);
+            assert_below(
+                &format!("SID tree {label} {drive:?}, recursive vs global"),
+                e,
+            );
         }
     }
 }
@@ -262,7 +276,10 @@ fn sid_tree_in_the_recursion_equals_its_particle_tree() {
     assert_below("SID tree vs particle tree, both recursive", e);
     let linear = build(&as_sid(&s, Some(false)));
     let e = compare(&particles, &linear, 10, 52, false);
-    println!("unstiffened SID tree vs stiffened particle tree: {:.2e}", e[1]);
+    println!(
+        "unstiffened SID tree vs stiffened particle tree: {:.2e}",
+        e[1]
+    );
     assert!(e[1] > 1e-6, "the stiffening is exercised: {:e}", e[1]);
 }
 
@@ -333,5 +350,8 @@ fn torque_free_sid_tree_conserves_momentum_and_energy_in_the_recursion() {
 fn auto_runs_sid_models_in_the_recursion() {
     let m = build(&as_sid(&tree(DriveMode::Servo), None));
     assert_eq!(Simulation::new(m.clone()).formulation_in_use(), "recursive");
-    assert_eq!(gyroflex::simulation::formulation_for(&m).unwrap(), "recursive");
+    assert_eq!(
+        gyroflex::simulation::formulation_for(&m).unwrap(),
+        "recursive"
+    );
 }

@@ -15,17 +15,42 @@ use gyroflex_fmu::instance::{Instance, Logger};
 use std::ffi::CString;
 use std::ptr::null_mut;
 
-fn sid_model(formulation: Formulation) -> Model {
+/// A model the recursion refuses (`recursive::Unsupported`): the
+/// flexible-array bus with a fully coupled imbalanced wheel on a flexible
+/// node (docs/recursive.md §4), with `formulation`.
+fn refused_model(formulation: Formulation) -> Model {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../models/bus_4vscmg_sid_arrays.toml");
-    let mut spec = gyroflex::model::load::read_file(&path).unwrap();
+        .join("../models/bus_4vscmg_flex_arrays.toml");
+    let mut text = std::fs::read_to_string(path).unwrap();
+    text.push_str(
+        r#"
+[[vscmg]]
+name = "imbalanced"
+body = "array_left"
+node = "tip"
+gimbal_axis = [0.0, 0.0, 1.0]
+spin_axis = [1.0, 0.0, 0.0]
+mass = 2.0
+wheel_mass = 1.0
+I_Gg = 0.01
+I_Ws = 0.02
+I_Wt = 0.01
+Omega0 = 300.0
+imbalance = { model = "fully_coupled", U_s = 1.0e-4, U_d = 2.0e-5 }
+"#,
+    );
+    let mut spec =
+        gyroflex::model::load::parse_str(&text, gyroflex::model::load::Format::Toml, "<refused>")
+            .unwrap();
     spec.solver.formulation = formulation;
-    Model::from_spec(&spec).unwrap()
+    let m = Model::from_spec(&spec).unwrap();
+    assert!(gyroflex::recursive::Workspace::try_new(&m).is_err());
+    m
 }
 
 #[test]
-fn the_recursion_on_a_sid_model_is_not_a_runnable_model() {
-    let m = sid_model(Formulation::Recursive);
+fn the_recursion_on_a_model_it_refuses_is_not_a_runnable_model() {
+    let m = refused_model(Formulation::Recursive);
     assert!(gyroflex::simulation::formulation_for(&m).is_err());
     assert!(gyroflex::package::check_runnable(&m).is_err());
     let e = Instance::try_from_model(
@@ -47,8 +72,8 @@ fn the_recursion_on_a_sid_model_is_not_a_runnable_model() {
 fn instantiate_refuses_a_model_its_formulation_cannot_run_with_an_error_line() {
     // Packaging refuses the model, so write its JSON into the FMU of the
     // same model with the global formulation.
-    let global = sid_model(Formulation::Global);
-    let recursive = sid_model(Formulation::Recursive);
+    let global = refused_model(Formulation::Global);
+    let recursive = refused_model(Formulation::Recursive);
     let err = gyroflex::package::build_fmu(
         &recursive,
         &std::env::temp_dir().join("never-written.fmu"),
@@ -86,7 +111,7 @@ fn instantiate_refuses_a_model_its_formulation_cannot_run_with_an_error_line() {
 
 #[test]
 fn a_formulation_parameter_it_cannot_run_is_an_error_and_reset_recovers() {
-    let model = sid_model(Formulation::Global);
+    let model = refused_model(Formulation::Global);
     let u = package(&model);
     let api = u.load();
     let inst = Inst::new(&api, &u, "param");

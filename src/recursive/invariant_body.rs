@@ -67,8 +67,8 @@ pub(super) fn add_invariant_terms(
             cor += inv.cross[n * nm + m] * eta_d[n];
         }
         fs.bm[m] += join(&b_m, &inv.shape[m]);
-        fs.pe[m] += w.dot(&(r_m * w)) - w2 * r_m.trace() + 2.0 * w.dot(&cor)
-            - inv.shape[m].dot(g_B);
+        fs.pe[m] +=
+            w.dot(&(r_m * w)) - w2 * r_m.trace() + 2.0 * w.dot(&cor) - inv.shape[m].dot(g_B);
         for n in 0..=m {
             fs.c[(n, m)] += inv.shape_shape[n * nm + m].trace() + inv.rotary_shape_shape[(n, m)];
         }

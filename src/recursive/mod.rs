@@ -10,10 +10,10 @@
 //! `docs/recursive.md` (numbered (R1)… and cited beside the lines that
 //! implement them).
 //!
-//! A flexible body (particles, nodes, modal stiffness and damping: the
-//! model's data, not the global engine's methods) adds its modal rates as
-//! body-level dofs: its particles and rotary inertia give its
-//! `(6+n_m)`-dimensional inertia, children and VSCMGs on its nodes move with
+//! A flexible body (particles or modal invariants, nodes, modal stiffness
+//! and damping: the model's data, not the global engine's methods) adds its
+//! modal rates as body-level dofs: its particles and rotary inertia, or its
+//! invariants, give its `(6+n_m)`-dimensional inertia, children and VSCMGs on its nodes move with
 //! the node's elastic translation and Cayley rotation, and the modal
 //! accelerations are condensed out before the hinge's (docs/recursive.md §5).
 //!

@@ -453,4 +453,27 @@ mod tests {
         f.stiffness = DMatrix::identity(2, 2);
         assert!(check_flex("b", &f).is_err());
     }
+
+    /// The body as modal invariants (SID form) is accepted; with its
+    /// particles kept as well, with an invariant of the wrong size, or with
+    /// a derived invariant that is not its primary ones', it is refused.
+    #[test]
+    fn sid_bodies_are_accepted_and_inconsistent_invariants_refused() {
+        let sid = body().in_invariant_form();
+        assert!(sid.invariants.is_some() && sid.particles.is_empty());
+        assert!(check_flex("b", &sid).is_ok());
+        let mut f = sid.clone();
+        f.particles = body().particles;
+        f.finish();
+        let e = check_flex("b", &f).unwrap_err();
+        assert!(e.reason.contains("both particles"), "{}", e.reason);
+        let mut f = sid.clone();
+        f.invariants.as_mut().unwrap().shape.push(Vector3::zeros());
+        let e = check_flex("b", &f).unwrap_err();
+        assert!(e.reason.contains("1 modes"), "{}", e.reason);
+        let mut f = sid.clone();
+        f.invariants.as_mut().unwrap().cross[0].x += 1e-3;
+        let e = check_flex("b", &f).unwrap_err();
+        assert!(e.reason.contains("derived"), "{}", e.reason);
+    }
 }
