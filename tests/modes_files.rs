@@ -93,7 +93,10 @@ fn a_sweep_writes_tracks_and_a_campbell_diagram() {
     let state = dir.path().join("s.json");
     std::fs::write(
         &state,
-        r#"{"cmg2.Omega": 0, "cmg3.Omega": 0, "cmg4.Omega": 0}"#,
+        // The bus and arrays at rest (the model's initial state tumbles:
+        // its frozen-time rotational mode exists without the wheel, 1.28
+        // mHz), the other wheels stopped.
+        r#"{"cmg2.Omega": 0, "cmg3.Omega": 0, "cmg4.Omega": 0, "bus.joint.u[4]": 0, "bus.joint.u[5]": 0, "bus.joint.u[6]": 0, "array_left.eta[1]": 0, "array_right.eta_dot[2]": 0}"#,
     )
     .unwrap();
     let (j, svg) = (dir.path().join("s.json.out.json"), dir.path().join("c.svg"));

@@ -158,9 +158,9 @@ fn undamped_basis(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<DMatrix<f64>, St
     Ok(phi)
 }
 
-/// Modes of `M ẍ + C ẋ + K x = 0` (`M` symmetric positive definite), named
-/// by `labels` (see the module documentation).
-pub fn quadratic_modes(
+/// The eigen-analysis of `M ẍ + C ẋ + K x = 0` without ignorable
+/// coordinates (§2.1).
+fn solve_quadratic(
     m: &DMatrix<f64>,
     c: &DMatrix<f64>,
     k: &DMatrix<f64>,
@@ -235,32 +235,7 @@ pub fn quadratic_modes(
             Complex::new(e.re, e.im) / lam
         });
         let mut shape = &phi_c * xi;
-        let big = shape
-            .iter()
-            .copied()
-            .max_by(|p, q| p.norm().total_cmp(&q.norm()))
-            .unwrap_or(Complex::new(1.0, 0.0));
-        shape.iter_mut().for_each(|z| *z /= big);
-        let mc_shape = m.map(|v| Complex::new(v, 0.0)) * &shape;
-        let total: f64 = (0..n).map(|r| (shape[r].conj() * mc_shape[r]).re).sum();
-        let mut share: Vec<(String, f64)> = (0..n)
-            .map(|r| {
-                (
-                    labels[r].clone(),
-                    (shape[r].conj() * mc_shape[r]).re / total,
-                )
-            })
-            .collect();
-        share.sort_by(|p, q| q.1.abs().total_cmp(&p.1.abs()));
-        let mut dominant: Vec<(String, f64)> = share
-            .iter()
-            .take(4)
-            .filter(|w| w.1.abs() >= 0.05)
-            .cloned()
-            .collect();
-        if dominant.is_empty() {
-            dominant.push(share[0].clone());
-        }
+        let dominant = normalise_and_share(&mut shape, m, labels);
         let two_pi = 2.0 * std::f64::consts::PI;
         modes.push(Mode {
             frequency_hz: lam.im / two_pi,
@@ -281,4 +256,120 @@ pub fn quadratic_modes(
         aperiodic,
         labels: labels.to_vec(),
     })
+}
+
+/// Scales `shape` to a largest component of 1 and returns its dominant
+/// coordinates: the kinetic-energy shares `Re(x̄_k (M x)_k) / xᴴ M x`
+/// (≥ 5 %, at most four, largest first; the largest one if none is).
+fn normalise_and_share(
+    shape: &mut DVector<Complex<f64>>,
+    m: &DMatrix<f64>,
+    labels: &[String],
+) -> Vec<(String, f64)> {
+    let n = shape.len();
+    let big = shape
+        .iter()
+        .copied()
+        .max_by(|p, q| p.norm().total_cmp(&q.norm()))
+        .unwrap_or(Complex::new(1.0, 0.0));
+    shape.iter_mut().for_each(|z| *z /= big);
+    let mc_shape = m.map(|v| Complex::new(v, 0.0)) * &*shape;
+    let total: f64 = (0..n).map(|r| (shape[r].conj() * mc_shape[r]).re).sum();
+    let mut share: Vec<(String, f64)> = (0..n)
+        .map(|r| {
+            (
+                labels[r].clone(),
+                (shape[r].conj() * mc_shape[r]).re / total,
+            )
+        })
+        .collect();
+    share.sort_by(|p, q| q.1.abs().total_cmp(&p.1.abs()));
+    let mut dominant: Vec<(String, f64)> = share
+        .iter()
+        .take(4)
+        .filter(|w| w.1.abs() >= 0.05)
+        .cloned()
+        .collect();
+    if dominant.is_empty() {
+        dominant.push(share[0].clone());
+    }
+    dominant
+}
+
+/// `A_ab` of a matrix: the rows `a`, columns `b`.
+fn block(a: &DMatrix<f64>, rows: &[usize], cols: &[usize]) -> DMatrix<f64> {
+    DMatrix::from_fn(rows.len(), cols.len(), |i, j| a[(rows[i], cols[j])])
+}
+
+/// `X − P` with the columns where the difference cancels (below 1e-9 of
+/// `|X| + |P|` in that column: the inputs' differences' round-off, eq.
+/// (A.10)) set exactly to zero.
+fn cancel(x: &DMatrix<f64>, p: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut r = x - p;
+    for j in 0..r.ncols() {
+        let size = x.column(j).amax() + p.column(j).amax();
+        if p.column(j).amax() > 0.0 && r.column(j).amax() <= 1e-9 * size {
+            r.column_mut(j).fill(0.0);
+        }
+    }
+    r
+}
+
+/// Modes of `M ẍ + C ẋ + K x = 0` (`M` symmetric positive definite), named
+/// by `labels` (see the module documentation). Ignorable coordinates (a
+/// zero column in both `K` and `C`: neither their position nor their rate
+/// enters, e.g. a free body's translation in the inertial frame) are
+/// eliminated first, eq. (A.10): each gives two exact zero eigenvalues, and
+/// the rest is the reduced problem, whose shapes are expanded back.
+pub fn quadratic_modes(
+    m: &DMatrix<f64>,
+    c: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+    labels: &[String],
+) -> Result<ModalAnalysis, String> {
+    let n = m.nrows();
+    let zero_col = |a: &DMatrix<f64>, j: usize| a.column(j).iter().all(|v| *v == 0.0);
+    let (ig, fr): (Vec<usize>, Vec<usize>) = (0..n).partition(|&j| zero_col(k, j) && zero_col(c, j));
+    if ig.is_empty() || fr.is_empty() {
+        return solve_quadratic(m, c, k, labels);
+    }
+    // Eq. (A.10): ẍ_I = −M_II⁻¹ (M_IF ẍ_F + C_IF ẋ_F + K_IF x_F), and the
+    // Schur complement on F.
+    let m_ii = block(m, &ig, &ig)
+        .cholesky()
+        .ok_or("the mass matrix is not positive definite")?;
+    let m_fi = block(m, &fr, &ig);
+    let s = |a: &DMatrix<f64>| m_fi.clone() * m_ii.solve(&block(a, &ig, &fr));
+    let m_r = block(m, &fr, &fr) - s(m);
+    let m_r = (&m_r + m_r.transpose()) * 0.5;
+    let c_r = cancel(&block(c, &fr, &fr), &s(c));
+    let k_r = cancel(&block(k, &fr, &fr), &s(k));
+    let fr_labels: Vec<String> = fr.iter().map(|&j| labels[j].clone()).collect();
+    let mut a = solve_quadratic(&m_r, &c_r, &k_r, &fr_labels)?;
+    let cx = |a: &DMatrix<f64>| a.map(|v| Complex::new(v, 0.0));
+    let (m_if, c_if, k_if) = (
+        cx(&block(m, &ig, &fr)),
+        cx(&block(c, &ig, &fr)),
+        cx(&block(k, &ig, &fr)),
+    );
+    let m_ii_inv = cx(&m_ii.inverse());
+    for md in &mut a.modes {
+        let lam = md.eigenvalue;
+        let x_f = &md.shape;
+        let x_i = -(&m_ii_inv * ((&m_if + &c_if / lam + &k_if / (lam * lam)) * x_f));
+        let mut shape = DVector::from_element(n, Complex::new(0.0, 0.0));
+        for (r, &j) in fr.iter().enumerate() {
+            shape[j] = x_f[r];
+        }
+        for (r, &j) in ig.iter().enumerate() {
+            shape[j] = x_i[r];
+        }
+        md.dominant = normalise_and_share(&mut shape, m, labels);
+        md.shape = shape;
+    }
+    a.zero_frequency += 2 * ig.len();
+    a.zeros
+        .extend(std::iter::repeat_n(Complex::new(0.0, 0.0), 2 * ig.len()));
+    a.labels = labels.to_vec();
+    Ok(a)
 }
