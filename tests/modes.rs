@@ -589,3 +589,275 @@ q0 = [{q0}]
     let a = modal_analysis(&weightless, &State::initial(&weightless).x).unwrap();
     assert!(a.modes.is_empty() && a.aperiodic.is_empty());
 }
+
+// ---- issue #13 item 3: exact about any state ------------------------------
+
+use gyroflex::analysis::{linearize::linearize, state_index};
+use gyroflex::simulation::Simulation;
+use nalgebra::Complex;
+
+/// An example model with every device locked (`kind = "momentum_wheel"`:
+/// gimbal held, wheel at constant speed, as `modes` analyses them), so that
+/// `linearize`'s `A` and a simulation have `modes`' equations.
+fn locked_example(name: &str, solver: Option<&str>) -> Model {
+    let path = common::models_dir().join(format!("{name}.toml"));
+    let mut text = std::fs::read_to_string(path)
+        .unwrap()
+        .replace("drive = \"torque\"", "kind = \"momentum_wheel\"");
+    if let Some(s) = solver {
+        text = text.replace("method = \"rk4\"\nstep = 0.001", s);
+    }
+    model(&text)
+}
+
+fn set(m: &Model, s: &mut State, name: &str, v: f64) {
+    s.x[state_index(m, name).unwrap()] = v;
+}
+
+/// The eigenvalues of `linearize`'s `A` (faer's non-symmetric solver).
+fn a_eigenvalues(m: &Model, s: &State) -> Vec<Complex<f64>> {
+    let ss = linearize(m, s).unwrap();
+    assert!(ss.error_estimate < 1e-9, "{}", ss.error_estimate);
+    let n = ss.a.nrows();
+    let evd = faer::Mat::<f64>::from_fn(n, n, |i, j| ss.a[(i, j)])
+        .eigen()
+        .unwrap();
+    let s = evd.S().column_vector();
+    (0..n).map(|i| Complex::new(s[i].re, s[i].im)).collect()
+}
+
+/// `modes`' eigenvalues (both of each pair, and the aperiodic ones) and
+/// `A`'s with `|λ| > floor` are the same set to `rel`, one for one; the
+/// largest relative difference.
+fn same_spectrum(m: &Model, s: &State, floor: f64, rel: f64) -> f64 {
+    let a = modal_analysis(m, &s.x).unwrap();
+    let mut ours: Vec<Complex<f64>> = a
+        .modes
+        .iter()
+        .flat_map(|md| [md.eigenvalue, md.eigenvalue.conj()])
+        .chain(a.aperiodic.iter().map(|&r| Complex::new(r, 0.0)))
+        .filter(|l| l.norm() > floor)
+        .collect();
+    let theirs: Vec<Complex<f64>> = a_eigenvalues(m, s)
+        .into_iter()
+        .filter(|l| l.norm() > floor)
+        .collect();
+    assert_eq!(ours.len(), theirs.len(), "modes {ours:?}\nA {theirs:?}");
+    let mut worst = 0.0f64;
+    for l in &theirs {
+        let (k, d) = ours
+            .iter()
+            .map(|o| (o - l).norm() / (l.norm() + ABS / rel))
+            .enumerate()
+            .min_by(|p, q| p.1.total_cmp(&q.1))
+            .unwrap();
+        assert!(d < rel, "A's {l} is not among modes' ({d:e})");
+        worst = worst.max(d);
+        ours.remove(k);
+    }
+    worst
+}
+
+/// Zero-eigenvalue clusters of the free bus (its attitude and translation
+/// are integrators, Jordan chains at 0) are resolved by either solver only
+/// to ~√(δ) ‖A‖ with δ ~ 1e-12 the differences' relative accuracy, i.e. ~2e-5
+/// rad/s here; eigenvalues above 1e-4 rad/s are compared, each to
+/// `rel |λ| + ABS`: a slow eigenvalue beside that cluster (the tumbling
+/// bus's aperiodic 4.4e-4 /s) shares some of its absolute uncertainty
+/// (measured 6.8e-9 /s).
+const FLOOR: f64 = 1e-4;
+const ABS: f64 = 1e-7;
+
+/// `bus_4vscmg_flex_arrays` with cmg1 at 6000 rpm and the other wheels
+/// stopped (the end point of docs/analysis.md §2.2's sweep), at the model's
+/// own bus rates (0.01, −0.01, 0.005) rad/s and deformed, vibrating arrays:
+/// not an equilibrium. Every eigenvalue of `modes` above the zero cluster
+/// is one of `linearize`'s `A` (all terms, sixth-order differences) to 1e-6
+/// relative (the two are central differences of the same engine, fourth
+/// and sixth order, each accurate to ~1e-10; 1e-6 leaves the eigen-solves
+/// room): the nutation at 9.0008 mHz (damping 3.9e-3 and an aperiodic
+/// 4.4e-4 /s: frozen-time), not the 7.66 mHz of a bus at rest. Also at the
+/// model's own state (all four wheels at 600 rad/s, zero total momentum).
+/// Measured ≤ 1.3e-8 (relative to `|λ| + ABS/rel`). Without the terms of (A.6) that were missing (the
+/// inertial `∂M/∂q u̇₀` and the rate-independent rest) the nutation was
+/// 9.000594 mHz (2.2e-5 off) and the arrays' modes up to 1.3e-6 off.
+#[test]
+fn modes_of_the_tumbling_flexible_spacecraft_are_the_eigenvalues_of_linearize() {
+    let m = locked_example("bus_4vscmg_flex_arrays", None);
+    let own = State::initial(&m);
+    let mut end = own.clone();
+    set(&m, &mut end, "cmg1.Omega", 6000.0 * PI / 30.0);
+    for d in ["cmg2", "cmg3", "cmg4"] {
+        set(&m, &mut end, &format!("{d}.Omega"), 0.0);
+    }
+    for (label, s) in [("sweep end", &end), ("initial state", &own)] {
+        let worst = same_spectrum(&m, s, FLOOR, 1e-6);
+        println!("{label}: worst relative difference {worst:.1e}");
+    }
+    let a = modal_analysis(&m, &end.x).unwrap();
+    let nutation = a.modes[0].frequency_hz;
+    assert!((nutation - 9.0008e-3).abs() < 1e-7, "{nutation}");
+}
+
+/// Docs/analysis.md (A.9) at a state that is not a (relative) equilibrium:
+/// `models/sada.toml` mid-manoeuvre (t = 635 s, both arrays turned to 0.7
+/// rad by their prescribed drives, the left one bent `η₁ = 0.3`, the right
+/// one vibrating `η̇₂ = 0.02`, the bus at its own rates, cmg1 at 6000 rpm,
+/// the others stopped): `modes`' eigenvalues are `linearize`'s (a
+/// frozen-time linearization, with u̇₀ the accelerations there) to 1e-6
+/// relative above the zero cluster (as above; measured 7.4e-11). With
+/// `u̇₀ = 0` in (A.6) (the term left out before) an array mode at 3.53 Hz is
+/// off by 3.3e-6 and the test fails.
+#[test]
+fn modes_at_a_non_equilibrium_state_are_the_eigenvalues_of_linearize() {
+    let m = locked_example("sada", None);
+    let mut s = State::initial(&m);
+    s.t = 635.0;
+    set(&m, &mut s, "array_left.joint.q[1]", 0.7);
+    set(&m, &mut s, "array_right.joint.q[1]", 0.7);
+    set(&m, &mut s, "array_left.eta[1]", 0.3);
+    set(&m, &mut s, "array_right.eta_dot[2]", 0.02);
+    set(&m, &mut s, "cmg1.Omega", 6000.0 * PI / 30.0);
+    for d in ["cmg2", "cmg3", "cmg4"] {
+        set(&m, &mut s, &format!("{d}.Omega"), 0.0);
+    }
+    let worst = same_spectrum(&m, &s, FLOOR, 1e-6);
+    println!("sada mid-manoeuvre: worst relative difference {worst:.1e}");
+}
+
+/// The frequency of the largest peak of the Hann-windowed, mean-removed
+/// signal's discrete-time Fourier transform in `[lo, hi]` [Hz]: a grid of
+/// 400 points, then golden-section refinement (interpolation between the
+/// DFT's bins `1/T`).
+fn dtft_peak(s: &[f64], dt: f64, lo: f64, hi: f64) -> f64 {
+    let n = s.len();
+    let mean = s.iter().sum::<f64>() / n as f64;
+    let amp = |f: f64| {
+        let (mut re, mut im) = (0.0, 0.0);
+        for (k, v) in s.iter().enumerate() {
+            let w = 0.5 - 0.5 * (2.0 * PI * k as f64 / (n - 1) as f64).cos();
+            let (sn, cs) = (2.0 * PI * f * k as f64 * dt).sin_cos();
+            re += w * (v - mean) * cs;
+            im -= w * (v - mean) * sn;
+        }
+        re * re + im * im
+    };
+    let grid = 400;
+    let df = (hi - lo) / grid as f64;
+    let best = (0..=grid)
+        .map(|i| lo + df * i as f64)
+        .max_by(|p, q| amp(*p).total_cmp(&amp(*q)))
+        .unwrap();
+    let (mut a, mut b) = (best - df, best + df);
+    for _ in 0..60 {
+        let (m1, m2) = (a + 0.382 * (b - a), a + 0.618 * (b - a));
+        if amp(m1) > amp(m2) {
+            b = m2;
+        } else {
+            a = m1;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// Docs/analysis.md §2.2, "which nutation is right": the nonlinear model
+/// (devices locked, DOP853 at rtol 1e-11) from the bus at rest and from
+/// the bus spinning at −0.01 rad/s about y (the model's own spin
+/// component), each with a small transverse rate 1e-4 rad/s, cmg1 at 6000
+/// rpm: the nutation frequency of the bus rate ω_x over 1000 s (7.7 and
+/// 9.0 periods; the DFT's bin is 1e-3 Hz, 13 % of the frequency, the
+/// interpolated peak of one tone under a Hann window is biased only by the
+/// leakage of its image at −f and of the other components: ~2e-5 here)
+/// equals `modes` at that state to 1e-4 relative (measured 2.5e-5 at
+/// both); at rest it is the rigid estimate `h/√(I₁I₂)` in its exact form
+/// for a general inertia, `√(hᵀ I_C h / det I_C)` (the gyrostat's
+/// characteristic polynomial `det(λ I_C + h̃) = λ³ det I_C + λ hᵀ I_C h`),
+/// with `I_C` the system's inertia about its centre of mass computed here
+/// from the model's data (bus, the CMGs' point masses and inertias, the
+/// arrays as uniform rods with their polar inertia): 7.66 mHz, to 1e-3
+/// (the arrays' flexibility, (f_nut / f_array)² ~ 2e-4, and the FE model's
+/// lumped rotary inertia; measured 1.1e-4). The spinning bus's nutation is
+/// 18 % higher: Euler's `(I_y − I_t) ω_y` adds to `h`.
+#[test]
+fn the_nutation_is_the_simulated_one_and_the_rigid_estimate() {
+    let m = locked_example(
+        "bus_4vscmg_flex_arrays",
+        Some("method = \"dop853\"\nrtol = 1e-11\natol = 1e-13\nmax_step = 0.05"),
+    );
+    let l = StateLayout::of(&m);
+    let h = 0.05 * 6000.0 * PI / 30.0;
+    let mut measured = Vec::new();
+    for spin in [0.0, -0.01] {
+        let mut s = State::initial(&m);
+        for i in l.u() {
+            s.x[i] = 0.0;
+        }
+        set(&m, &mut s, "array_left.eta[1]", 0.0);
+        set(&m, &mut s, "cmg1.Omega", 6000.0 * PI / 30.0);
+        for d in ["cmg2", "cmg3", "cmg4"] {
+            set(&m, &mut s, &format!("{d}.Omega"), 0.0);
+        }
+        set(&m, &mut s, "bus.joint.u[5]", spin);
+        set(&m, &mut s, "bus.joint.u[4]", 1e-4);
+        let a = modal_analysis(&m, &s.x).unwrap();
+        let f = a.modes[0].frequency_hz;
+        let mut sim = Simulation::try_new(m.clone()).unwrap();
+        sim.state_mut().x.copy_from_slice(&s.x);
+        let (dt, t_end) = (0.5, 1000.0);
+        let wx = l.nq + 3;
+        let mut signal = vec![s.x[wx]];
+        for k in 1..=(t_end / dt) as usize {
+            sim.advance_to(k as f64 * dt).unwrap();
+            signal.push(sim.state().x[wx]);
+        }
+        let f_sim = dtft_peak(&signal, dt, 0.5 * f, 1.5 * f);
+        let rel = (f_sim / f - 1.0).abs();
+        println!("bus spin {spin}: modes {f:.9e} Hz, simulated {f_sim:.9e} Hz, rel {rel:.1e}");
+        assert!(rel < 1e-4, "spin {spin}: {f_sim} vs {f}");
+        measured.push(f);
+    }
+    // I_C from the model's data (docs/model-format.md), about the centre of
+    // mass, in the bus frame.
+    let mut parts: Vec<(f64, Vector3<f64>, Matrix3<f64>)> = Vec::new();
+    // `inertia_products = [Ixy, Ixz, Iyz]` are the tensor's elements.
+    let bus_i = Matrix3::new(86.0, 0.5, -0.3, 0.5, 85.0, 0.2, -0.3, 0.2, 113.0);
+    parts.push((500.0, Vector3::zeros(), bus_i));
+    let cmg = [
+        ([0.5, 0.0, 0.3], [0.8165408118857462, 0.0, 0.5772877120855479], [0.0, 1.0, 0.0]),
+        ([0.0, 0.5, 0.3], [0.0, 0.8165408118857462, 0.5772877120855479], [-1.0, 0.0, 0.0]),
+        ([-0.5, 0.0, 0.3], [-0.8165408118857462, 0.0, 0.5772877120855479], [0.0, -1.0, 0.0]),
+        ([0.0, -0.5, 0.3], [0.0, -0.8165408118857462, 0.5772877120855479], [1.0, 0.0, 0.0]),
+    ];
+    for (p, g, sp) in cmg {
+        let (g, sp) = (Vector3::from(g), Vector3::from(sp));
+        let t = g.cross(&sp);
+        // Gimbal frame I_Gs ŝŝ + I_Gt t̂t̂ + I_Gg ĝĝ, rotor I_Ws ŝŝ + I_Wt (1 − ŝŝ).
+        let j = sp * sp.transpose() * (0.01 + 0.05)
+            + t * t.transpose() * (0.01 + 0.03)
+            + g * g.transpose() * (0.015 + 0.03);
+        parts.push((8.0, Vector3::from(p), j));
+    }
+    // Arrays: 4 kg/m from 0.9 to 5.9 m along ±y, polar inertia 0.3 kg m²/m
+    // about y; 200 slices (midpoint rule, relative error ~1e-6).
+    for side in [1.0, -1.0] {
+        let n = 200;
+        for k in 0..n {
+            let y = side * (0.9 + 5.0 * (k as f64 + 0.5) / n as f64);
+            let dl = 5.0 / n as f64;
+            let polar = Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.3 * dl, 0.0, 0.0, 0.0, 0.0);
+            parts.push((4.0 * dl, Vector3::new(0.0, y, 0.0), polar));
+        }
+    }
+    let mass: f64 = parts.iter().map(|p| p.0).sum();
+    let c = parts.iter().map(|p| p.1 * p.0).sum::<Vector3<f64>>() / mass;
+    let i_c = parts.iter().fold(Matrix3::zeros(), |acc, (mi, r, j)| {
+        let d = r - c;
+        acc + j + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * *mi
+    });
+    let hv = Vector3::new(0.0, h, 0.0);
+    let rigid = ((hv.transpose() * i_c * hv)[(0, 0)] / i_c.determinant()).sqrt() / (2.0 * PI);
+    let rel = (measured[0] / rigid - 1.0).abs();
+    println!("rigid estimate {rigid:.9e} Hz, modes at rest {:.9e} Hz, rel {rel:.1e}", measured[0]);
+    assert!(rel < 1e-3, "{} vs {rigid}", measured[0]);
+    assert!(measured[1] > 1.15 * measured[0]);
+}
