@@ -823,10 +823,26 @@ fn the_nutation_is_the_simulated_one_and_the_rigid_estimate() {
     let bus_i = Matrix3::new(86.0, 0.5, -0.3, 0.5, 85.0, 0.2, -0.3, 0.2, 113.0);
     parts.push((500.0, Vector3::zeros(), bus_i));
     let cmg = [
-        ([0.5, 0.0, 0.3], [0.8165408118857462, 0.0, 0.5772877120855479], [0.0, 1.0, 0.0]),
-        ([0.0, 0.5, 0.3], [0.0, 0.8165408118857462, 0.5772877120855479], [-1.0, 0.0, 0.0]),
-        ([-0.5, 0.0, 0.3], [-0.8165408118857462, 0.0, 0.5772877120855479], [0.0, -1.0, 0.0]),
-        ([0.0, -0.5, 0.3], [0.0, -0.8165408118857462, 0.5772877120855479], [1.0, 0.0, 0.0]),
+        (
+            [0.5, 0.0, 0.3],
+            [0.8165408118857462, 0.0, 0.5772877120855479],
+            [0.0, 1.0, 0.0],
+        ),
+        (
+            [0.0, 0.5, 0.3],
+            [0.0, 0.8165408118857462, 0.5772877120855479],
+            [-1.0, 0.0, 0.0],
+        ),
+        (
+            [-0.5, 0.0, 0.3],
+            [-0.8165408118857462, 0.0, 0.5772877120855479],
+            [0.0, -1.0, 0.0],
+        ),
+        (
+            [0.0, -0.5, 0.3],
+            [0.0, -0.8165408118857462, 0.5772877120855479],
+            [1.0, 0.0, 0.0],
+        ),
     ];
     for (p, g, sp) in cmg {
         let (g, sp) = (Vector3::from(g), Vector3::from(sp));
@@ -857,7 +873,10 @@ fn the_nutation_is_the_simulated_one_and_the_rigid_estimate() {
     let hv = Vector3::new(0.0, h, 0.0);
     let rigid = ((hv.transpose() * i_c * hv)[(0, 0)] / i_c.determinant()).sqrt() / (2.0 * PI);
     let rel = (measured[0] / rigid - 1.0).abs();
-    println!("rigid estimate {rigid:.9e} Hz, modes at rest {:.9e} Hz, rel {rel:.1e}", measured[0]);
+    println!(
+        "rigid estimate {rigid:.9e} Hz, modes at rest {:.9e} Hz, rel {rel:.1e}",
+        measured[0]
+    );
     assert!(rel < 1e-3, "{} vs {rigid}", measured[0]);
     assert!(measured[1] > 1.15 * measured[0]);
 }

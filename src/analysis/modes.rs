@@ -8,11 +8,14 @@
 //!
 //! `M` symmetric positive definite, `G` skew-symmetric (the wheels'
 //! gyroscopic coupling, linear in `Ω`), `D`, `K` the hinge and modal damping
-//! and stiffness, plus the linearized velocity- and state-dependent forces
-//! of [`super::moving_state`] (eq. (A.1): `K_v` with the centrifugal
-//! softening, geometric and gravity stiffness, `C_v` the Coriolis coupling),
-//! so that about a moving state (a spinning hub) the eigenvalues are those
-//! of `linearize`'s `A` (its `(δq, δu)` block).
+//! and stiffness, plus the rest of eq. (6.4) linearized about the state by
+//! [`super::moving_state`] (eqs. (A.6)–(A.9): the velocity stiffness and
+//! Coriolis coupling of (A.1), gravity's (A.2), the rate-independent device
+//! terms and the inertial `∂M/∂q u̇₀` of a non-equilibrium state, frozen in
+//! time), so that about any state the eigenvalues are those of
+//! `linearize`'s `A` (its `(δq, δu)` block, devices locked). Ignorable
+//! coordinates (a free body's inertial translation) are eliminated first,
+//! eq. (A.10).
 //!
 //! The quadratic problem is solved on its own frequency scale (docs/analysis.md
 //! §2.1): first the undamped problem `K φ = ω² M φ` (symmetric, Cholesky of
@@ -124,7 +127,7 @@ pub fn gyroelastic_modes(model: &Model, x: &[f64]) -> Result<Vec<Mode>, String> 
 pub fn modal_analysis(model: &Model, x: &[f64]) -> Result<ModalAnalysis, String> {
     let mut ws = Workspace::new(model);
     let gm = global_matrices(model, &mut ws, x, &Inputs::new(model)).map_err(|e| e.to_string())?;
-    // The velocity- and state-dependent forces linearized (eq. (A.1)),
+    // The rest of (6.4) linearized about the state (eqs. (A.6)–(A.8)),
     // folded into the damping and stiffness before the prescribed hinge
     // speeds are constrained, eq. (7.13).
     let v = super::moving_state::velocity_terms(model, x, &gm)?;
@@ -329,7 +332,8 @@ pub fn quadratic_modes(
 ) -> Result<ModalAnalysis, String> {
     let n = m.nrows();
     let zero_col = |a: &DMatrix<f64>, j: usize| a.column(j).iter().all(|v| *v == 0.0);
-    let (ig, fr): (Vec<usize>, Vec<usize>) = (0..n).partition(|&j| zero_col(k, j) && zero_col(c, j));
+    let (ig, fr): (Vec<usize>, Vec<usize>) =
+        (0..n).partition(|&j| zero_col(k, j) && zero_col(c, j));
     if ig.is_empty() || fr.is_empty() {
         return solve_quadratic(m, c, k, labels);
     }
