@@ -408,9 +408,10 @@ fn torqued_bus_difference(s: gyroflex::model::schema::ModelFile) -> (f64, f64, f
 /// The whole torqued-bus run, fixed-step RK4 (h = 1 ms, the model's
 /// solver): every step is the same on both paths, so the trajectories
 /// differ only by the derivative's round-off (≤ 1e-13 relative, above)
-/// accumulated over 20,000 steps, ~1e-12; bound 1e-10 (quaternion and
-/// radians, rad/s). Would fail: a term of the cluster wrong by 1e-8
-/// relative (e.g. a wheel inertia off by that) moves the gimbals by more.
+/// accumulated over 20,000 steps and amplified by the gimbal dynamics
+/// (measured 2e-14 quaternion, 1.1e-11 rad); bound 1e-10 (quaternion and
+/// radians, rad/s). Would fail: the cluster's wheel inertia off by 1e-8
+/// relative gave 9.4e-6 quaternion and 5.3e-3 rad (checked once).
 #[test]
 fn whole_torqued_bus_run_matches_the_general_path_with_rk4() {
     let (dq, dg, travel) = torqued_bus_difference(common::spec_named("bus_4vscmg"));
