@@ -33,34 +33,37 @@ pub fn push_f64(out: &mut String, v: f64) {
         Some((b'-', rest)) => (true, rest),
         _ => (false, s),
     };
-    let (mant, exp) = match s.iter().position(|&c| c == b'e' || c == b'E') {
-        Some(i) => (&s[..i], parse_exponent(&s[i + 1..])),
-        None => (s, 0),
+    // zmij writes `d+[.d+][e[-]d+]`: the integer digits, the fraction
+    // digits, the exponent; value = 0.d1 d2 … × 10^point with the digits
+    // of both parts, leading zeros dropped (each one after the point moves
+    // the point left).
+    let run = |from: usize| from + s[from..].iter().take_while(|c| c.is_ascii_digit()).count();
+    let int_end = run(0);
+    let (frac_start, frac_end) = match s.get(int_end) {
+        Some(b'.') => (int_end + 1, run(int_end + 1)),
+        _ => (int_end, int_end),
     };
-    // The digits without the point, and where the point is: value =
-    // 0.d1 d2 … × 10^point.
-    let mut digits = [0u8; 32];
-    let mut n = 0;
-    let mut point = exp;
-    let mut seen_point = false;
-    for &c in mant {
-        if c == b'.' {
-            seen_point = true;
-            continue;
-        }
-        if n == 0 && c == b'0' {
-            // A leading zero: after the point it moves the point left.
-            if seen_point {
-                point -= 1;
-            }
-            continue;
-        }
-        digits[n] = c;
-        n += 1;
-        if !seen_point {
-            point += 1;
-        }
+    let exp = match s.get(frac_end) {
+        Some(b'e' | b'E') => parse_exponent(&s[frac_end + 1..]),
+        _ => 0,
+    };
+    let int = &s[..int_end];
+    let int = &int[int.iter().take_while(|&&c| c == b'0').count()..];
+    let mut frac = &s[frac_start..frac_end];
+    let mut point = exp + int.len() as i32;
+    if int.is_empty() {
+        let zeros = frac.iter().take_while(|&&c| c == b'0').count();
+        frac = &frac[zeros..];
+        point -= zeros as i32;
     }
+    let mut digits = [0u8; 32];
+    let mut n = int.len() + frac.len();
+    if n > digits.len() {
+        let _ = write!(out, "{v}");
+        return;
+    }
+    digits[..int.len()].copy_from_slice(int);
+    digits[int.len()..n].copy_from_slice(frac);
     while n > 0 && digits[n - 1] == b'0' {
         n -= 1;
     }
@@ -68,27 +71,40 @@ pub fn push_f64(out: &mut String, v: f64) {
         let _ = write!(out, "{v}");
         return;
     }
-    if neg {
-        out.push('-');
-    }
-    if n == 0 {
-        out.push('0');
+    // The text is laid out in a buffer filled with '0' beforehand, so the
+    // zeros of the positional notation cost nothing, and appended at once:
+    // "-0." + 40 zeros + 17 digits at most here; smaller values (below
+    // 1e-40, up to 323 zeros) take the `core::fmt` path.
+    if point < -40 {
+        let _ = write!(out, "{v}");
         return;
     }
-    let d = std::str::from_utf8(&digits[..n]).unwrap_or("0");
-    if point <= 0 {
-        out.push_str("0.");
-        push_zeros(out, (-point) as usize);
-        out.push_str(d);
+    let mut text = [b'0'; 64];
+    let mut i = 0;
+    if neg {
+        text[0] = b'-';
+        i = 1;
+    }
+    if n == 0 {
+        i += 1;
+    } else if point <= 0 {
+        text[i + 1] = b'.';
+        i += 2 + (-point) as usize;
+        text[i..i + n].copy_from_slice(&digits[..n]);
+        i += n;
     } else if point as usize >= n {
-        out.push_str(d);
-        push_zeros(out, point as usize - n);
+        text[i..i + n].copy_from_slice(&digits[..n]);
+        i += point as usize;
     } else {
         let p = point as usize;
-        out.push_str(&d[..p]);
-        out.push('.');
-        out.push_str(&d[p..]);
+        text[i..i + p].copy_from_slice(&digits[..p]);
+        text[i + p] = b'.';
+        text[i + p + 1..i + n + 1].copy_from_slice(&digits[p..n]);
+        i += n + 1;
     }
+    // SAFETY: every byte of `text[..i]` is ASCII ('-', '.', '0' and the
+    // digits zmij wrote), so it is UTF-8.
+    out.push_str(unsafe { std::str::from_utf8_unchecked(&text[..i]) });
 }
 
 /// Whether the exact value of `v` (nonzero, `|v| < 2^53`, `0.1 ≤ |v| /
@@ -122,12 +138,6 @@ fn parse_exponent(s: &[u8]) -> i32 {
         -e
     } else {
         e
-    }
-}
-
-fn push_zeros(out: &mut String, k: usize) {
-    for _ in 0..k {
-        out.push('0');
     }
 }
 
