@@ -592,7 +592,17 @@ imbalance = { model = "fully_coupled", U_s = 1.0e-4, U_d = 2.0e-5 }
 /// origin's samples relative to that motion are returned for the
 /// frequency test.
 fn conservation(m: &Model, n: usize, dt: f64) -> ([f64; 4], Vec<(f64, Vector3<f64>)>) {
-    let mut sim = Simulation::with_engine(m.clone(), Engine::global(m));
+    conservation_with(m, Engine::global(m), n, dt)
+}
+
+/// [`conservation`] with the formulation `engine`.
+fn conservation_with(
+    m: &Model,
+    engine: Engine,
+    n: usize,
+    dt: f64,
+) -> ([f64; 4], Vec<(f64, Vector3<f64>)>) {
+    let mut sim = Simulation::with_engine(m.clone(), engine);
     let table = VariableTable::new(m);
     let q0 = *sim.evaluate().unwrap().quantities();
     let mass: f64 = m.bodies.iter().map(|b| b.mass).sum::<f64>()
@@ -651,19 +661,52 @@ fn the_fully_coupled_hub_conserves_momentum_energy_and_its_centre_of_mass() {
 }
 
 /// The same on a flexible beam's tip node (3 modes, the VSCMG turning with
-/// the node's elastic rotation), over 0.1 s: `H`, `p`, `E` to 1e-10
-/// relative, the centre of mass uniform to 1e-12 m.
+/// the node's elastic rotation), over 0.1 s, in both formulations (the
+/// recursion's node wheel, docs/recursive.md (R36)–(R39)): `H`, `p`, `E`
+/// to 1e-10 relative, the centre of mass uniform to 1e-12 m. A wheel
+/// folded into the node without its modal rows, or observed at the
+/// rigid-point formula, breaks these by orders of magnitude (the beam
+/// swings the wheel's 2 kg by its modal rates).
 #[test]
 fn the_fully_coupled_wheel_on_a_flexible_node_conserves_momentum_and_energy() {
     let text = HUB_AND_BEAM.replace("OMEGA", &format!("{OMEGA_3000_RPM:?}"));
     let m = build(&spec_from_str(&text));
-    let (w, _) = conservation(&m, 100, 1e-3);
-    println!(
-        "beam node: ΔH {:e}, Δp {:e}, ΔE {:e}, centre of mass {:e} m",
-        w[0], w[1], w[2], w[3]
-    );
-    assert!(w[0] < 1e-10 && w[1] < 1e-10 && w[2] < 1e-10, "{w:?}");
-    assert!(w[3] < 1e-12, "{w:?}");
+    for (name, engine) in [
+        ("global", Engine::global(&m)),
+        ("recursive", Engine::recursive(&m).unwrap()),
+    ] {
+        let (w, _) = conservation_with(&m, engine, 100, 1e-3);
+        println!(
+            "beam node, {name}: ΔH {:e}, Δp {:e}, ΔE {:e}, centre of mass {:e} m",
+            w[0], w[1], w[2], w[3]
+        );
+        assert!(
+            w[0] < 1e-10 && w[1] < 1e-10 && w[2] < 1e-10,
+            "{name}: {w:?}"
+        );
+        assert!(w[3] < 1e-12, "{name}: {w:?}");
+    }
+}
+
+/// `formulation = "auto"` picks the recursion for a model with a flexible
+/// body (docs/recursive.md §8), now with a fully coupled wheel on its node
+/// too, as for the balanced wheel; `"recursive"` is accepted.
+#[test]
+fn auto_runs_the_fully_coupled_node_wheel_in_the_recursion() {
+    let text = HUB_AND_BEAM.replace("OMEGA", &format!("{OMEGA_3000_RPM:?}"));
+    let mut s = spec_from_str(&text);
+    let mut balanced = s.clone();
+    balanced.vscmgs[0].imbalance = None;
+    for spec in [&s, &balanced] {
+        let m = build(spec);
+        assert_eq!(
+            gyroflex::simulation::formulation_for(&m).unwrap(),
+            "recursive"
+        );
+        assert_eq!(Simulation::new(m).formulation_in_use(), "recursive");
+    }
+    s.solver.formulation = gyroflex::model::schema::Formulation::Recursive;
+    assert!(recursive::check_supported(&build(&s)).is_ok());
 }
 
 /// `samples` less their least-squares quadratic in time.
@@ -846,35 +889,50 @@ fn linearize_treats_the_wheel_angle_as_a_state() {
     }
 }
 
-/// Both formulations with fully coupled wheels on the rigid-point devices
-/// of the tree (and simple ones on its flexible nodes, where the recursion
-/// has no fully coupled wheel), at random states and wheel angles, in every
-/// drive mode (locked and prescribed channels included): accelerations and
-/// motor torques agree to 1e-11 relative (the bound and round-off argument
-/// of tests/recursive_agreement.rs), and the kinetic energies of the two
-/// formulations' motions to 1e-12.
+/// `tree8_flexible` under gravity with a fully coupled wheel on every
+/// device: rigid points, a beam node (b6's `n3`) and a nodal-data node
+/// (b4's `mid`), channels in `drive`.
+fn tree8_fully_coupled(drive: gyroflex::model::DriveMode) -> Model {
+    let mut s = spec_named("tree8_flexible");
+    s.gravity = [0.4, -9.81, 1.3];
+    for (i, d) in s.vscmgs.iter_mut().enumerate() {
+        d.drive = drive;
+        d.wheel_mass = 0.5 * d.mass;
+        d.imbalance = Some(ImbalanceSpec {
+            model: ImbalanceModel::FullyCoupled,
+            u_s: 1e-3 * (1 + i) as f64,
+            u_d: -2e-4 * (1 + i) as f64,
+        });
+    }
+    let m = build(&s);
+    assert!(m.devices.iter().all(|d| d.fully_coupled()));
+    let mut node_bodies: Vec<usize> = m
+        .devices
+        .iter()
+        .filter(|d| d.node.is_some())
+        .map(|d| d.body)
+        .collect();
+    node_bodies.dedup();
+    assert!(node_bodies.len() >= 2, "a beam node and a nodal-data node");
+    m
+}
+
+/// Both formulations with a fully coupled wheel on every device of the
+/// tree (rigid points, a beam node and a nodal-data node, eq. (R32)–(R38)),
+/// at random states and wheel angles, in every drive mode (locked and
+/// prescribed channels included): accelerations and motor torques agree to
+/// 1e-11 relative (the bound and round-off argument of
+/// tests/recursive_agreement.rs), and the kinetic energies, momenta and
+/// centres of mass of the two formulations' motions (the wheels' centres of
+/// mass from the device points' motion, eq. (R39)) to 1e-12. Were the node
+/// wheel folded without its modal rows (eq. (R37)) or with the rigid-point
+/// formula for its point, the accelerations or the energies would differ
+/// at the size of the wheel's share of the modal inertia, ~1e-2.
 #[test]
 fn both_formulations_agree_with_fully_coupled_wheels() {
     use gyroflex::model::DriveMode::*;
     for drive in [Torque, Servo, Prescribed] {
-        let mut s = spec_named("tree8_flexible");
-        s.gravity = [0.4, -9.81, 1.3];
-        for (i, d) in s.vscmgs.iter_mut().enumerate() {
-            d.drive = drive;
-            d.wheel_mass = 0.5 * d.mass;
-            let model = if d.node.is_some() {
-                ImbalanceModel::Simple
-            } else {
-                ImbalanceModel::FullyCoupled
-            };
-            d.imbalance = Some(ImbalanceSpec {
-                model,
-                u_s: 1e-3 * (1 + i) as f64,
-                u_d: -2e-4 * (1 + i) as f64,
-            });
-        }
-        let m = build(&s);
-        assert!(m.devices.iter().filter(|d| d.fully_coupled()).count() >= 5);
+        let m = tree8_fully_coupled(drive);
         let l = StateLayout::of(&m);
         let mut gws = dynamics::Workspace::new(&m);
         let mut rws = recursive::Workspace::new(&m);
@@ -904,10 +962,15 @@ fn both_formulations_agree_with_fully_coupled_wheels() {
             worst_u = worst_u.max(inf(&du) / inf(&tg));
             let qg = gyroflex::system::quantities_at(&gws, &m, &x);
             let qr = gyroflex::system::quantities_at(&rws, &m, &x);
-            worst_t = worst_t.max((qg.kinetic - qr.kinetic).abs() / qg.kinetic);
+            worst_t = worst_t
+                .max((qg.kinetic - qr.kinetic).abs() / qg.kinetic)
+                .max((qg.potential - qr.potential).abs() / qg.kinetic)
+                .max((qg.p_N - qr.p_N).norm() / qg.p_N.norm())
+                .max((qg.h_N - qr.h_N).norm() / qg.h_N.norm())
+                .max((qg.r_CN_N - qr.r_CN_N).norm() / qg.r_CN_N.norm());
         }
         println!(
-            "{drive:?}: ‖Δż‖/‖ż‖ {worst_z:e}, ‖Δu_motor‖/‖u_motor‖ {worst_u:e}, ΔT/T {worst_t:e}"
+            "{drive:?}: ‖Δż‖/‖ż‖ {worst_z:e}, ‖Δu_motor‖/‖u_motor‖ {worst_u:e}, ΔT/T, Δp, ΔH, Δr_c {worst_t:e}"
         );
         assert!(
             worst_z < 1e-11,
@@ -919,32 +982,19 @@ fn both_formulations_agree_with_fully_coupled_wheels() {
         );
         assert!(
             worst_t < 1e-12,
-            "{drive:?}: kinetic energies differ by {worst_t:e}"
+            "{drive:?}: system quantities differ by {worst_t:e}"
         );
     }
 }
 
 /// The impulse of a prescribed gimbal-rate jump (docs/derivation.md (7.4))
-/// with fully coupled wheels (their mass couples the gimbal to the body
-/// and, through `𝓜_γΩ`, to the wheel): the speed jumps of both
-/// formulations agree to 1e-11 relative at random configurations.
+/// with fully coupled wheels on every device, flexible nodes included
+/// (their mass couples the gimbal to the body, its modes and, through
+/// `𝓜_γΩ`, to the wheel): the speed jumps of both formulations agree to
+/// 1e-11 relative at random configurations.
 #[test]
 fn both_formulations_agree_on_the_gimbal_impulse_with_fully_coupled_wheels() {
-    let mut s = spec_named("tree8_flexible");
-    for (i, d) in s.vscmgs.iter_mut().enumerate() {
-        d.drive = gyroflex::model::DriveMode::Prescribed;
-        d.wheel_mass = 0.5 * d.mass;
-        d.imbalance = Some(ImbalanceSpec {
-            model: if d.node.is_some() {
-                ImbalanceModel::Simple
-            } else {
-                ImbalanceModel::FullyCoupled
-            },
-            u_s: 2e-3 * (1 + i) as f64,
-            u_d: 3e-4 * (1 + i) as f64,
-        });
-    }
-    let m = build(&s);
+    let m = tree8_fully_coupled(gyroflex::model::DriveMode::Prescribed);
     let l = StateLayout::of(&m);
     let mut gws = dynamics::Workspace::new(&m);
     let mut rws = recursive::Workspace::new(&m);

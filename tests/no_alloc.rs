@@ -254,8 +254,8 @@ fn load_case_stiffening_does_not_allocate() {
 
 /// `tree8_flexible` with an imbalanced wheel on every device (rigid points
 /// and flexible nodes; docs/derivation.md §14): simple on all, then fully
-/// coupled on the rigid points (the recursion's, docs/recursive.md §12) and
-/// simple on the nodes. Neither formulation's derivative allocates.
+/// coupled on all (the recursion's on rigid points and on nodes,
+/// docs/recursive.md §12). Neither formulation's derivative allocates.
 #[test]
 fn imbalance_does_not_allocate() {
     use gyroflex::dynamics;
@@ -267,11 +267,7 @@ fn imbalance_does_not_allocate() {
         for d in s.vscmgs.iter_mut() {
             d.wheel_mass = 0.5 * d.mass;
             d.imbalance = Some(ImbalanceSpec {
-                model: if d.node.is_some() {
-                    ImbalanceModel::Simple
-                } else {
-                    model
-                },
+                model,
                 u_s: 1e-3,
                 u_d: 2e-4,
             });

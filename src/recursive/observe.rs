@@ -102,17 +102,20 @@ pub(super) fn motion(model: &Model, ws: &Workspace, x: &[f64], out: &mut Motion)
         let ds = &ws.dev[i];
         let c_n = ws.bodies[d.body].C_N_B * ds.r_el;
         let (g_N, s_N, t_N) = device_axes(d, &c_n, x[l.gamma().start + i]);
-        // The device point (a rigid point: the recursion's fully coupled
-        // wheels sit on rigid points only, support.rs).
+        // The device point, eq. (R39): a rigid point `p`, or the node at
+        // `ρ_n` moving elastically at `ρ̇_n` (both left by the last pass).
         let bm = &out.bodies[d.body];
-        let rho = bm.C_N_B * d.r_NB_B;
+        let (rho, v_el) = match (d.node, &model.bodies[d.body].flex) {
+            (Some(_), Some(_)) => (bm.C_N_B * ds.rho_n, bm.C_N_B * ds.v_el),
+            _ => (bm.C_N_B * d.r_NB_B, Vector3::zeros()),
+        };
         out.devices[i] = DeviceMotion {
             omega_nN_N: c_n * ds.w_n,
             g_N,
             s_N,
             t_N,
             r_N: bm.r_BN_N + rho,
-            v_N: bm.v_BN_N + bm.omega_BN_N.cross(&rho),
+            v_N: bm.v_BN_N + bm.omega_BN_N.cross(&rho) + v_el,
         };
         out.torques[i] = ws.devices[i];
     }

@@ -211,17 +211,11 @@ fn check_device(model: &Model, d: &Device) -> Result<(), Unsupported> {
         // balanced or simple-model rotor), and the initial θ.
         wheel_mass: _,
         theta0: _,
-        // The simple model's loads are point loads (docs/recursive.md §10).
-        imbalance,
+        // Both imbalance models, on rigid points and on flexible nodes: the
+        // simple model's loads are point loads (docs/recursive.md §10), the
+        // fully coupled wheel a 6-D leaf (§12, eq. (R32)–(R39)).
+        imbalance: _,
     } = d;
-    if let Some(im) = imbalance {
-        if im.model != crate::model::ImbalanceModel::Simple && node.is_some() {
-            return refuse(format!(
-                "device {name} has a {} imbalance on a flexible node (the recursion has it on rigid points only)",
-                im.model.name()
-            ));
-        }
-    }
     if *body >= model.bodies.len() {
         return refuse(format!("device {name} sits on a body that does not exist"));
     }

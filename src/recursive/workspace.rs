@@ -143,6 +143,11 @@ pub(super) struct DeviceScratch {
     /// Angular velocity of the node frame, node components (the body's on
     /// a rigid point).
     pub(super) w_n: Vector3<f64>,
+    /// On a flexible node: the node point's position `ρ_n` from the body
+    /// origin and its elastic velocity `ρ̇_n` (body components), eq. (R15),
+    /// for the device point's motion (eq. (R39)).
+    pub(super) rho_n: Vector3<f64>,
+    pub(super) v_el: Vector3<f64>,
 }
 
 impl Default for DeviceScratch {
@@ -167,6 +172,8 @@ impl Default for DeviceScratch {
             r_el: Matrix3::identity(),
             zeta_n: z,
             w_n: z,
+            rho_n: z,
+            v_el: z,
         }
     }
 }
@@ -234,13 +241,20 @@ impl Workspace {
                 None => Vec::new(),
             })
             .collect();
+        // A fully coupled wheel on a node: its node's 6-D columns (eq. (R36)).
+        let mut wheel = vec![super::wheel_leaf::WheelLeaf::default(); model.devices.len()];
+        for (w, d) in wheel.iter_mut().zip(&model.devices) {
+            if let (true, Some(_)) = (d.fully_coupled(), d.node) {
+                w.cols = vec![Vector6::zeros(); flex[bodies[d.body].flex.unwrap()].nm];
+            }
+        }
         Ok(Workspace {
             layout,
             zdot: vec![0.0; layout.nz()],
             devices: vec![MotorTorques::default(); model.devices.len()],
             bodies,
             dev: vec![DeviceScratch::default(); model.devices.len()],
-            wheel: vec![Default::default(); model.devices.len()],
+            wheel,
             flex,
             node_cols,
             dev_cols,

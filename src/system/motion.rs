@@ -47,9 +47,8 @@ pub struct DeviceMotion {
     pub s_N: Vector3<f64>,
     pub t_N: Vector3<f64>,
     /// Position and velocity of the device point, N: what the observers
-    /// need of a fully coupled wheel (docs/derivation.md (14.13)). The
-    /// recursion, whose fully coupled wheels sit on rigid points, gives the
-    /// rigid point's (docs/recursive.md §12).
+    /// need of a fully coupled wheel (docs/derivation.md (14.13)): the
+    /// rigid point's, or the node's (docs/recursive.md (R39)).
     pub r_N: Vector3<f64>,
     pub v_N: Vector3<f64>,
 }
