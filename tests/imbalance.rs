@@ -1076,3 +1076,137 @@ fn random_point(m: &Model, rng: &mut Rng) -> (Vec<f64>, Inputs) {
     }
     (x, inp)
 }
+
+/// `G` and `S_θ` of the fully coupled wheels (docs/derivation.md
+/// (14.14)–(14.16)) on the tree with a fully coupled wheel on every device
+/// (rigid points and flexible nodes), at random states and wheel angles,
+/// without gravity: the part of the assembled velocity terms bilinear in
+/// `u` and `Ω`, `−C u`, is taken column by column by polarisation of the
+/// forward dynamics' forces (`u = e_b`; exact for a quadratic form, so
+/// round-off only), and
+/// - `G` is skew to 1e-14 of its size and equals the skew part of `C` (the
+///   balanced rotors' `−Σ Wᵀ h̃_s W` and the wheels' part) to 1e-12 of `|C|`;
+/// - `S_θ` equals the symmetric part of `C` to 1e-12 of `|C|`, and
+///   `Σ_i Ω_i ∂M/∂θ_i` (central differences in each θ_i at h = 1e-3 and
+///   h/2, Richardson: truncation ~h⁴ ~ 1e-12, round-off ~1e-16/h; bound
+///   1e-8 of `|S_θ|`);
+/// - `G` depends on θ: it moves by more than 1e-6 of its size when every θ
+///   turns by 1 rad (the wheels' `p_Ω`, `h_Ω` turn with them).
+///
+/// Were the wheels' skew part left out of `G` (as before issue #18's point
+/// B), the second check would fail at the size of that part.
+#[test]
+fn fully_coupled_gyroscopic_matrix_is_the_skew_part_of_the_u_omega_terms() {
+    let mut s = spec_named("tree8_flexible");
+    s.gravity = [0.0; 3];
+    for (i, d) in s.vscmgs.iter_mut().enumerate() {
+        d.wheel_mass = 0.5 * d.mass;
+        d.imbalance = Some(ImbalanceSpec {
+            model: ImbalanceModel::FullyCoupled,
+            u_s: 1e-3 * (1 + i) as f64,
+            u_d: -2e-4 * (1 + i) as f64,
+        });
+    }
+    let m = build(&s);
+    let l = StateLayout::of(&m);
+    let nu = l.nu;
+    let inp = Inputs::new(&m);
+    let mut ws = dynamics::Workspace::new(&m);
+    let mut rng = Rng::new(123);
+    let (mut w_skew, mut w_g, mut w_s, mut w_fd, mut moved) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, f64::INFINITY);
+    for _ in 0..5 {
+        let mut x = random_imbalanced_state(&m, &mut rng);
+        x[l.gamma_dot()].iter_mut().for_each(|v| *v = 0.0);
+        let gm = global_matrices(&m, &mut ws, &x, &inp).unwrap();
+        // The u rows of the assembled forces at hinge speeds `u`, wheel
+        // speeds on or off, gimbal rates zero.
+        let mut f = |u: &[f64], om: bool| -> Vec<f64> {
+            let mut y = x.clone();
+            y[l.u()].copy_from_slice(u);
+            if !om {
+                y[l.omega()].iter_mut().for_each(|v| *v = 0.0);
+            }
+            dynamics::accelerations(&m, &mut ws, &y, &inp).unwrap();
+            ws.qz[..nu].to_vec()
+        };
+        let zero = vec![0.0; nu];
+        let (f0o, f00) = (f(&zero, true), f(&zero, false));
+        let mut c = nalgebra::DMatrix::zeros(nu, nu);
+        for b in 0..nu {
+            let mut e = zero.clone();
+            e[b] = 1.0;
+            let (fo, fz) = (f(&e, true), f(&e, false));
+            for a in 0..nu {
+                c[(a, b)] = -(fo[a] - fz[a] - f0o[a] + f00[a]);
+            }
+        }
+        let skew = (&c - c.transpose()) * 0.5;
+        let sym = (&c + c.transpose()) * 0.5;
+        let cs = c.amax();
+        w_skew = w_skew.max((&gm.g + gm.g.transpose()).amax() / gm.g.amax());
+        w_g = w_g.max((&gm.g - &skew).amax() / cs);
+        w_s = w_s.max((&gm.s_theta - &sym).amax() / cs);
+        // Σ Ω_i ∂M/∂θ_i by central differences, Richardson.
+        let mut fd = nalgebra::DMatrix::zeros(nu, nu);
+        for (i, d) in m.devices.iter().enumerate() {
+            let k = l.theta().start + d.imbalance.unwrap().slot;
+            let mut dm = |h: f64| {
+                let mut y = x.clone();
+                y[k] = x[k] + h;
+                let p = global_matrices(&m, &mut ws, &y, &inp).unwrap().m;
+                y[k] = x[k] - h;
+                let q = global_matrices(&m, &mut ws, &y, &inp).unwrap().m;
+                (p - q) / (2.0 * h)
+            };
+            let (d1, d2) = (dm(1e-3), dm(5e-4));
+            fd += (d2 * 4.0 - d1) / 3.0 * x[l.omega().start + i];
+        }
+        w_fd = w_fd.max((&gm.s_theta - &fd).amax() / gm.s_theta.amax());
+        let mut y = x.clone();
+        y[l.theta()].iter_mut().for_each(|v| *v += 1.0);
+        let g1 = global_matrices(&m, &mut ws, &y, &inp).unwrap().g;
+        moved = moved.min((&g1 - &gm.g).amax() / gm.g.amax());
+    }
+    println!(
+        "G skew {w_skew:e}; G vs skew(C) {w_g:e}; S_θ vs sym(C) {w_s:e}; S_θ vs Σ Ω ∂M/∂θ {w_fd:e}; G moved by {moved:e} over 1 rad"
+    );
+    assert!(w_skew < 1e-14, "{w_skew:e}");
+    assert!(w_g < 1e-12, "{w_g:e}");
+    assert!(w_s < 1e-12, "{w_s:e}");
+    assert!(w_fd < 1e-8, "{w_fd:e}");
+    assert!(moved > 1e-6, "{moved:e}");
+}
+
+/// A balanced model has no `S_θ` (exactly zero) and its `G` is the
+/// rotors' spin-momentum matrix alone: the same matrix, bit for bit, as the
+/// model with fully coupled wheels of zero imbalance and zero wheel mass
+/// (whose wheel terms (14.14) then add exact zeros).
+#[test]
+fn balanced_models_keep_their_gyroscopic_matrix() {
+    let s = spec_named("tree8_flexible");
+    let m = build(&s);
+    let mut z = s.clone();
+    for d in z.vscmgs.iter_mut() {
+        d.wheel_mass = 0.0;
+        d.imbalance = Some(ImbalanceSpec {
+            model: ImbalanceModel::FullyCoupled,
+            u_s: 0.0,
+            u_d: 0.0,
+        });
+    }
+    let mz = build(&z);
+    let mut rng = Rng::new(8);
+    let (mut ws, mut wz) = (dynamics::Workspace::new(&m), dynamics::Workspace::new(&mz));
+    for _ in 0..5 {
+        let x = random_state(&m, &mut rng, 300.0);
+        let mut y = vec![0.0; StateLayout::of(&mz).len()];
+        let l = StateLayout::of(&m);
+        y[..l.w_motor()].copy_from_slice(&x[..l.w_motor()]);
+        let gm = global_matrices(&m, &mut ws, &x, &Inputs::new(&m)).unwrap();
+        let gz = global_matrices(&mz, &mut wz, &y, &Inputs::new(&mz)).unwrap();
+        assert!(gm.s_theta.iter().all(|v| *v == 0.0));
+        assert!(gm.g.amax() > 0.0);
+        assert!(gm.g.iter().zip(gz.g.iter()).all(|(a, b)| a == b));
+    }
+}

@@ -138,3 +138,43 @@ pub(super) fn add_wheel_forces(model: &Model, ws: &Workspace, qz: &mut [f64]) {
         }
     }
 }
+
+/// Adds every fully coupled wheel's part of the velocity terms (14.11)
+/// bilinear in the hinge speeds and its wheel speed, `−C u`, split into its
+/// skew-symmetric part (gyroscopic, into `g`) and its symmetric part `S =
+/// Ω ∂𝓜_uu/∂θ` (into `s`), eq. (14.14)–(14.16): with `p_Ω = m_W Ω ŝ × r`
+/// and `h_Ω = Ω ΔI ŝ`, over the support speeds `a, b` of the device,
+/// `G_ab += V_c[a]·(W_b × p_Ω) − V_c[b]·(W_a × p_Ω) + W_a·(W_b × h_Ω)`,
+/// `S_ab += V_c[a]·(W_b × p_Ω) + V_c[b]·(W_a × p_Ω) + Ω W_a·(∂ΔI/∂θ) W_b`,
+/// `∂ΔI/∂θ = ŝ̃ ΔI − ΔI ŝ̃`. (Allocates nothing; `global_matrices` only.)
+pub(super) fn add_wheel_gyroscopic(
+    model: &Model,
+    ws: &Workspace,
+    x: &[f64],
+    g: &mut nalgebra::DMatrix<f64>,
+    s: &mut nalgebra::DMatrix<f64>,
+) {
+    let l = ws.layout;
+    for (i, d) in model.devices.iter().enumerate() {
+        if !d.fully_coupled() {
+            continue;
+        }
+        let om = x[l.omega().start + i];
+        let dk = &ws.devices[i];
+        let sup = support(model, ws, d);
+        let (r, di, sh) = (dk.wheel_r_N, dk.wheel_di_N, dk.s_N);
+        let p_om = sh.cross(&r) * (d.wheel_mass * om);
+        let h_om = di * sh * om;
+        let sx = crate::math::skew(&sh);
+        let di_th = (sx * di - di * sx) * om;
+        for p in 0..sup.len() {
+            let (ia, va, wa) = partial(ws, d, i, sup, p);
+            for q in 0..sup.len() {
+                let (ib, vb, wb) = partial(ws, d, i, sup, q);
+                let (ab, ba) = (va.dot(&wb.cross(&p_om)), vb.dot(&wa.cross(&p_om)));
+                g[(ia, ib)] += ab - ba + wa.dot(&wb.cross(&h_om));
+                s[(ia, ib)] += ab + ba + wa.dot(&(di_th * wb));
+            }
+        }
+    }
+}

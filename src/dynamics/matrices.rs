@@ -5,6 +5,9 @@
 //! `M` is the hinge-speed block of the augmented mass matrix, `B_2 = −M_uγ`,
 //! `B_3 = −M_uΩ`, `G = −Σ_i W_iᵀ [h_s,i×] W_i` with `h_s = I_Ws Ω ŝ`,
 //! `B_1[:, i] = −W_iᵀ I_Ws Ω_i t̂_i`, and `Q_nl` the remaining velocity terms.
+//! A fully coupled wheel adds the skew part of its velocity terms bilinear
+//! in `u` and `Ω` to `G` (θ-dependent) and reports their symmetric part
+//! `S_θ = Σ Ω ∂M/∂θ`, which stays in `Q_nl` (eq. (14.14)–(14.16)).
 
 use super::forward::accelerations;
 use super::workspace::Workspace;
@@ -24,6 +27,11 @@ pub struct GlobalMatrices {
     pub b1: DMatrix<f64>,
     pub b2: DMatrix<f64>,
     pub b3: DMatrix<f64>,
+    /// The symmetric part of the fully coupled wheels' velocity terms
+    /// bilinear in `u` and `Ω`, `S_θ = Σ_i Ω_i ∂M/∂θ_i` (eq. (14.15)): a
+    /// part of `Q_nl` (which contains `−S_θ u`), reported so that an
+    /// analysis can see it; zero without a fully coupled wheel.
+    pub s_theta: DMatrix<f64>,
     /// Velocity-dependent remainder (centrifugal, Coriolis, the gimbal-rate
     /// terms not in `B_1`).
     pub q_nl: DVector<f64>,
@@ -60,7 +68,11 @@ pub fn global_matrices(
     let m = ws.mz.view((0, 0), (nu, nu)).into_owned();
     let b2 = -ws.mz.view((0, nu), (nu, nd)).into_owned();
     let b3 = -ws.mz.view((0, nu + nd), (nu, nd)).into_owned();
-    let (g, b1) = gyroscopic_matrices(model, ws, x);
+    let (mut g, b1) = gyroscopic_matrices(model, ws, x);
+    // The fully coupled wheels' u–Ω terms, eq. (14.14)–(14.16): the skew
+    // part joins G, the symmetric S_θ stays in Q_nl.
+    let mut s_theta = DMatrix::zeros(nu, nu);
+    super::imbalance::add_wheel_gyroscopic(model, ws, x, &mut g, &mut s_theta);
     let mut f = ForceTerms {
         k: DMatrix::zeros(nu, nu),
         d: DMatrix::zeros(nu, nu),
@@ -91,6 +103,7 @@ pub fn global_matrices(
         b1,
         b2,
         b3,
+        s_theta,
         q_nl,
         q_ext,
         deflection: defl,
