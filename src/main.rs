@@ -46,6 +46,11 @@ struct SimulateArgs {
     /// from its dense output (RK4 rows always end steps).
     #[arg(long, value_parser = ["dense", "steps"], default_value = "dense")]
     rows: String,
+    /// Write the run's cost as JSON to this file: derivative evaluations,
+    /// accepted and rejected steps, CPU time, simulated span (also with
+    /// --quiet; docs/solvers.md §8).
+    #[arg(long, value_name = "FILE")]
+    stats: Option<PathBuf>,
     #[command(flatten)]
     solver: simulate::SolverFlags,
 }
@@ -206,7 +211,11 @@ fn simulate_command(a: SimulateArgs) -> Result<(), String> {
         rows_end_steps: a.rows == "steps",
     };
     let file = file_label(a.model.as_deref());
-    simulate::command(m, &file, &opts, a.output.as_deref(), a.quiet)
+    let report = simulate::Report {
+        quiet: a.quiet,
+        stats: a.stats.as_deref(),
+    };
+    simulate::command(m, &file, &opts, a.output.as_deref(), report)
 }
 
 fn run(cli: Cli) -> Result<(), String> {

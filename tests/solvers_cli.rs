@@ -127,3 +127,71 @@ fn a_shortened_rk4_step_is_noted() {
     assert_eq!(short.matches("note:").count(), 1, "{short}");
     assert!(!note("0.001").contains("note:"));
 }
+
+/// The run's cost (docs/solvers.md §8): `--stats FILE` writes the
+/// derivative evaluations, accepted and rejected steps and CPU time as
+/// JSON (with `-q` too), and the summary line on stderr carries the same
+/// counts. The counts are checked against the methods' stage counts, so a
+/// miscounted step or evaluation fails: RK4 (fixed step 1e-3 s over 0.5 s)
+/// takes exactly 500 steps of 4 evaluations; DOPRI5 (first same as last)
+/// evaluates 6 times per attempted step plus once at the start, whatever
+/// its tolerance, and rejects some steps at rtol 1e-6 on the spinning bus
+/// (measured 41 of 256) and takes more steps at rtol 1e-10; the
+/// evaluations per simulated second are the count over the span.
+#[test]
+fn simulate_reports_its_derivative_evaluations_and_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("r.csv");
+    let stats = dir.path().join("sub/stats.json");
+    let run = |args: &[&str]| -> (serde_json::Value, String) {
+        let out = gyroflex()
+            .args(["simulate", "--dt-out", "0.1", "-o"])
+            .arg(&csv)
+            .arg("--stats")
+            .arg(&stats)
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{err}");
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        (v, err)
+    };
+    let n = |v: &serde_json::Value, k: &str| v[k].as_u64().unwrap();
+    // RK4 on the built-in example, summary line shown.
+    let (v, err) = run(&["--t-end", "0.5", "--method", "rk4", "--step", "1e-3"]);
+    assert_eq!(n(&v, "steps"), 500, "{v}");
+    assert_eq!(n(&v, "rejected_steps"), 0, "{v}");
+    assert_eq!(n(&v, "derivative_evaluations"), 2000, "{v}");
+    assert_eq!(v["evaluations_per_simulated_s"].as_f64(), Some(4000.0));
+    assert!(v["cpu_s"].as_f64().unwrap() > 0.0, "{v}");
+    assert!(
+        err.contains("2000 derivative evaluations, 500 steps (0 rejected)"),
+        "{err}"
+    );
+    // DOPRI5 on the spinning bus, quiet: the file only.
+    let model = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/bus_4vscmg.toml");
+    let model = model.to_str().unwrap();
+    let mut counts = Vec::new();
+    for rtol in ["1e-6", "1e-10"] {
+        let (v, err) = run(&[
+            model, "--t-end", "2", "--method", "dopri5", "--rtol", rtol, "--atol", "1e-12", "-q",
+        ]);
+        assert!(err.is_empty(), "{err}");
+        let (e, s, r) = (
+            n(&v, "derivative_evaluations"),
+            n(&v, "steps"),
+            n(&v, "rejected_steps"),
+        );
+        println!("dopri5 rtol {rtol}: {e} evaluations, {s} steps, {r} rejected");
+        assert_eq!(e, 6 * (s + r) + 1, "{v}");
+        assert_eq!(
+            v["evaluations_per_simulated_s"].as_f64(),
+            Some(e as f64 / 2.0)
+        );
+        counts.push((s, r));
+    }
+    assert!(counts[0].1 > 0, "{counts:?}");
+    assert!(counts[1].0 > 2 * counts[0].0, "{counts:?}");
+}

@@ -16,6 +16,12 @@ pub struct RunSummary {
     /// run does not conserve it: an external load acted, for `H`; a damper
     /// or hinge actuator, for the balance).
     pub drift: [Option<f64>; 2],
+    /// The cost of the run: evaluations of the state derivative, accepted
+    /// and rejected integrator steps (docs/solvers.md §8: the
+    /// load-independent measure beside the CPU time).
+    pub evaluations: u64,
+    pub steps: u64,
+    pub rejected: u64,
 }
 
 /// Where a run is, given to the progress callback after every row.
@@ -145,12 +151,16 @@ pub fn summary_text(dest: &str, s: &RunSummary, cpu: Duration) -> String {
     let cpu = cpu.as_secs_f64();
     format!(
         "wrote {dest}: {} rows, t = {} .. {} s ({span} s simulated), CPU {}, real-time factor {}, \
+         {} derivative evaluations, {} steps ({} rejected), \
          drift |ΔH|/|H| {}, energy balance |Δ(E − W_motor − W_ext)|/E {}",
         s.rows,
         s.t_start,
         s.t_end,
         seconds(cpu),
         factor(span / cpu),
+        s.evaluations,
+        s.steps,
+        s.rejected,
         drift_text(s.drift[0]),
         drift_text(s.drift[1]),
     )
@@ -181,6 +191,9 @@ mod tests {
             t_start: 0.0,
             t_end: 20.0,
             drift: [Some(3.2e-12), None],
+            evaluations: 1234,
+            steps: 200,
+            rejected: 3,
         };
         let t = summary_text("out.csv", &s, Duration::from_millis(125));
         assert!(
@@ -189,6 +202,10 @@ mod tests {
         );
         assert!(t.contains("CPU 0.125 s, real-time factor 160×"), "{t}");
         assert!(t.contains("|ΔH|/|H| 3.2e-12"), "{t}");
+        assert!(
+            t.contains("1234 derivative evaluations, 200 steps (3 rejected)"),
+            "{t}"
+        );
         assert!(
             t.contains("|Δ(E − W_motor − W_ext)|/E n/a (not conserved)"),
             "{t}"

@@ -359,6 +359,9 @@ fn run_rows(
         t_start: t0,
         t_end,
         drift: sim.largest_drift(),
+        evaluations: sim.derivative_evaluations(),
+        steps: sim.step_counts().0,
+        rejected: sim.step_counts().1,
     })
 }
 
@@ -470,18 +473,48 @@ fn write_all_rows(
     Ok(())
 }
 
+/// What `gyroflex simulate` reports besides the CSV: `quiet` silences the
+/// progress and summary lines; `stats` names a JSON file for the run's
+/// cost ([`stats_json`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Report<'a> {
+    pub quiet: bool,
+    pub stats: Option<&'a std::path::Path>,
+}
+
+/// The run's cost as one JSON object: `derivative_evaluations`, `steps`
+/// (accepted), `rejected_steps`, `cpu_s` (the process's CPU time so far,
+/// user + system, model loading included), `t_start`, `t_end`, and
+/// `evaluations_per_simulated_s` (docs/solvers.md §8: the load-independent
+/// cost; the CPU time depends on the machine's load).
+pub fn stats_json(s: &RunSummary, cpu: std::time::Duration) -> String {
+    let span = s.t_end - s.t_start;
+    serde_json::json!({
+        "derivative_evaluations": s.evaluations,
+        "steps": s.steps,
+        "rejected_steps": s.rejected,
+        "cpu_s": cpu.as_secs_f64(),
+        "t_start": s.t_start,
+        "t_end": s.t_end,
+        "evaluations_per_simulated_s": s.evaluations as f64 / span,
+    })
+    .to_string()
+}
+
 /// `gyroflex simulate` as the command line runs it: the CSV to `output`
 /// (standard output without one); on stderr the progress line when stderr
-/// is a terminal, then one summary line ([`super::progress`]), neither
-/// with `quiet`. Warnings and errors are printed either way; `file` names
-/// the model in them.
+/// is a terminal, then one summary line ([`super::progress`]: rows, span,
+/// CPU, derivative evaluations and steps, drifts), neither with
+/// `report.quiet`; the cost as JSON to `report.stats` when given. Warnings
+/// and errors are printed either way; `file` names the model in them.
 pub fn command(
     model: Model,
     file: &str,
     opts: &RunOptions,
     output: Option<&std::path::Path>,
-    quiet: bool,
+    report: Report,
 ) -> Result<(), String> {
+    let quiet = report.quiet;
     use super::progress::{cpu_time, summary_text, ProgressLine};
     use std::io::IsTerminal;
     let line =
@@ -523,8 +556,14 @@ pub fn command(
     };
     line.borrow_mut().clear();
     let summary = done.map_err(|e| format!("{file}: {e}"))?;
+    let cpu = cpu_time();
+    if let Some(p) = report.stats {
+        super::make_parent_dir(p)?;
+        std::fs::write(p, stats_json(&summary, cpu) + "\n")
+            .map_err(|e| format!("{}: cannot write: {e}", p.display()))?;
+    }
     if !quiet {
-        eprintln!("{}", summary_text(&dest, &summary, cpu_time()));
+        eprintln!("{}", summary_text(&dest, &summary, cpu));
     }
     Ok(())
 }

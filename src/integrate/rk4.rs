@@ -36,6 +36,8 @@ pub struct Rk4 {
     grid_end: f64,
     /// Evaluations of the derivative since creation.
     pub evaluations: u64,
+    /// Steps taken since creation.
+    pub steps: u64,
 }
 
 impl Rk4 {
@@ -60,6 +62,7 @@ impl Rk4 {
             grid_steps: 0.0,
             grid_end: f64::NAN,
             evaluations: 0,
+            steps: 0,
         }
     }
 
@@ -106,6 +109,7 @@ impl Rk4 {
         sys.derivative(t + h, &self.tmp, &mut self.k4)
             .map_err(at(t))?;
         self.evaluations += 3;
+        self.steps += 1;
         for i in 0..n {
             self.dir[i] = (self.k1[i] + 2.0 * (self.k2[i] + self.k3[i]) + self.k4[i]) / 6.0;
         }

@@ -130,4 +130,10 @@ impl Simulation {
     pub fn derivative_evaluations(&self) -> u64 {
         self.integrator.evaluations()
     }
+
+    /// The integrator's accepted and rejected steps so far (RK4: its
+    /// steps, none rejected).
+    pub fn step_counts(&self) -> (u64, u64) {
+        self.integrator.step_counts()
+    }
 }

@@ -233,6 +233,16 @@ impl Integrator {
         }
     }
 
+    /// Accepted and rejected steps since the integrator was made (RK4
+    /// rejects none).
+    fn step_counts(&self) -> (u64, u64) {
+        match self {
+            Integrator::Rk4(r) => (r.steps, 0),
+            Integrator::Dopri5(d) => (d.accepted, d.rejected),
+            Integrator::Dop853(d) => (d.accepted, d.rejected),
+        }
+    }
+
     /// Evaluations of the derivative since the integrator was made.
     fn evaluations(&self) -> u64 {
         match self {
