@@ -156,15 +156,22 @@ def device_mass(text, device):
     raise ValueError(f"no [[vscmg]] named {device!r} in the model")
 
 
-def simulate(exe, model, out, t_end, dt_out, solver=()):
+def simulate(exe, model, out, t_end, dt_out, solver=(), stats=None):
     """Runs ``gyroflex simulate`` of ``model`` into ``out`` (CSV); returns
     (column names, array of rows). ``solver``: extra options such as
-    ``("--method", "rk4", "--step", "1e-3")``."""
+    ``("--method", "rk4", "--step", "1e-3")``. ``stats``: a dict that
+    receives the run's cost (``gyroflex simulate --stats``: derivative
+    evaluations, steps, rejected steps, CPU seconds)."""
     args = [str(exe), "simulate", str(model), "--t-end", repr(t_end), "--dt-out", repr(dt_out)]
     args += ["-q", "-o", str(out), *solver]
+    stats_file = pathlib.Path(str(out) + ".stats.json")
+    if stats is not None:
+        args += ["--stats", str(stats_file)]
     done = subprocess.run(args, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"gyroflex simulate {model} failed: {done.stderr.strip()}")
+    if stats is not None:
+        stats.update(json.loads(stats_file.read_text()))
     with open(out, newline="") as f:
         names = next(csv.reader(f))
     return names, np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
@@ -219,14 +226,15 @@ def structural_modes(exe, model):
     return sorted(flex)
 
 
-def response(exe, text, args, omega, work, solver=()):
+def response(exe, text, args, omega, work, solver=(), stats=None):
     """One run at wheel speed ``omega``: (t, response columns) after the
-    settling time, from the imbalanced variant of ``text``."""
+    settling time, from the imbalanced variant of ``text``; ``stats`` as
+    for :func:`simulate`."""
     imb = {"model": args.imbalance, "U_s": args.U_s, "U_d": args.U_d, "wheel_mass": args.wheel_mass}
     model = pathlib.Path(work) / "variant.toml"
     model.write_text(variant(text, args.device, float(omega), imb, not args.keep_initial, args.damping,
                              formulation=args.formulation))
-    names, data = simulate(exe, model, pathlib.Path(work) / "out.csv", args.t_end, args.dt_out, solver)
+    names, data = simulate(exe, model, pathlib.Path(work) / "out.csv", args.t_end, args.dt_out, solver, stats)
     t = data[:, names.index("time")]
     keep = t >= args.settle - 1e-12
     return t[keep], data[keep][:, columns(names, args.output)]
@@ -340,7 +348,10 @@ def study(args, exe):
     at rtol = atol = 1e-13: rows of method, setting (RK4 ``step``, or
     ``rtol`` with atol = rtol / 100), 1x amplitude, its relative error, and
     the relative error of the 1x phasors (amplitude and phase, all
-    components: ``|P − P_ref| / |P_ref|``)."""
+    components: ``|P − P_ref| / |P_ref|``), and the run's cost: derivative
+    evaluations, accepted and rejected steps, evaluations per simulated
+    second (load-independent) and CPU seconds (``gyroflex simulate
+    --stats``; the CPU time depends on the machine's load)."""
     text = pathlib.Path(args.model).read_text()
     omega = float(args.speeds[0])
     rows = []
@@ -354,7 +365,8 @@ def study(args, exe):
             else:
                 atol = f"{float(value) * 1e-2:g}"
                 solver = ("--method", method, "--rtol", value, "--atol", atol)
-            t, y = response(exe, text, args, omega, work, solver)
+            cost = {}
+            t, y = response(exe, text, args, omega, work, solver, cost)
             p = harmonic_phasor(t, y, omega)
             a = float(np.linalg.norm(p))
             rows.append(
@@ -364,12 +376,18 @@ def study(args, exe):
                     "amplitude_1x": a,
                     "relative_error": abs(a - ref) / ref,
                     "phasor_error": float(np.linalg.norm(p - ref_p)) / ref,
+                    "derivative_evaluations": cost["derivative_evaluations"],
+                    "steps": cost["steps"],
+                    "rejected_steps": cost["rejected_steps"],
+                    "evaluations_per_simulated_s": cost["evaluations_per_simulated_s"],
+                    "cpu_s": cost["cpu_s"],
                 }
             )
             if not args.quiet:
                 r = rows[-1]
                 print(f"{method:7s} {what} {value:>7s}: 1x amplitude {a:.6e}, error {r['relative_error']:.2e}, "
-                      f"phasor error {r['phasor_error']:.2e}", file=sys.stderr)
+                      f"phasor error {r['phasor_error']:.2e}, {r['derivative_evaluations']} evaluations, "
+                      f"CPU {r['cpu_s']:.3f} s", file=sys.stderr)
     return {"Omega_rad_s": omega, "output": args.output, "reference_amplitude_1x": ref, "rows": rows}
 
 

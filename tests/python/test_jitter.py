@@ -103,6 +103,16 @@ def test_study_measures_solver_errors_against_dop853(exe, tmp_path, monkeypatch)
     assert s["reference_amplitude_1x"] > 0
     e = {(r["method"], r.get("step", r.get("rtol"))): r["relative_error"] for r in s["rows"]}
     assert e[("rk4", 2.5e-4)] * 100 < e[("rk4", 1e-3)], e
+    # The cost of each run (gyroflex simulate --stats): RK4 takes
+    # t_end / step steps of 4 evaluations, none rejected; DOP853 at least
+    # 12 evaluations per attempted step; the rate is the count over 1 s.
+    c = {(r["method"], r.get("step", r.get("rtol"))): r for r in s["rows"]}
+    for step, n in ((1e-3, 1000), (2.5e-4, 4000)):
+        r = c[("rk4", step)]
+        assert (r["steps"], r["rejected_steps"], r["derivative_evaluations"]) == (n, 0, 4 * n), r
+        assert r["evaluations_per_simulated_s"] == 4 * n and r["cpu_s"] > 0, r
+    r = c[("dop853", 1e-10)]
+    assert r["derivative_evaluations"] >= 12 * (r["steps"] + r["rejected_steps"]) > 0, r
 
 
 @pytest.mark.parametrize("formulation", ["global", "recursive"])
