@@ -232,50 +232,6 @@ fn simulate_rejects_an_unknown_input_column() {
     );
 }
 
-/// `gyroflex build` refuses a model whose chosen formulation cannot run it
-/// (the recursion on a fully coupled wheel on a flexible node), with the one-line
-/// `error: FILE: solver.formulation: …`, and writes no FMU.
-#[test]
-fn build_refuses_a_model_the_chosen_formulation_cannot_run() {
-    let dir = tempfile::tempdir().unwrap();
-    let text = common::recursion_refused_toml(Some("recursive"));
-    let model = dir.path().join("refused_recursive.toml");
-    std::fs::write(&model, text).unwrap();
-    // A stand-in library: the refusal comes before it would be bundled.
-    let lib = dir.path().join("libgyroflex_fmu.so");
-    std::fs::write(&lib, b"not a library").unwrap();
-    let fmu = dir.path().join("out.fmu");
-    let build = || {
-        gyroflex()
-            .arg("build")
-            .arg(&model)
-            .arg("-o")
-            .arg(&fmu)
-            .arg("--library")
-            .arg(&lib)
-            .output()
-            .unwrap()
-    };
-    let out = build();
-    let err = String::from_utf8(out.stderr).unwrap();
-    assert!(!out.status.success(), "{err}");
-    let want = format!("error: {}: solver.formulation: ", model.display());
-    assert!(err.starts_with(&want), "{err}");
-    assert!(err.contains("recursive"), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(!fmu.exists());
-    // The same model with the global formulation is packaged.
-    let text = std::fs::read_to_string(&model).unwrap();
-    std::fs::write(&model, text.replace("\"recursive\"", "\"global\"")).unwrap();
-    let out = build();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(fmu.is_file());
-}
-
 /// The README's first command writes into `out/`, which a fresh clone does
 /// not have: `simulate -o DIR/FILE` makes the folder.
 #[test]

@@ -662,7 +662,7 @@ fn the_fully_coupled_hub_conserves_momentum_energy_and_its_centre_of_mass() {
 
 /// The same on a flexible beam's tip node (3 modes, the VSCMG turning with
 /// the node's elastic rotation), over 0.1 s, in both formulations (the
-/// recursion's node wheel, docs/recursive.md (R36)–(R39)): `H`, `p`, `E`
+/// recursion's node wheel, docs/recursive.md (R39)–(R42)): `H`, `p`, `E`
 /// to 1e-10 relative, the centre of mass uniform to 1e-12 m. A wheel
 /// folded into the node without its modal rows, or observed at the
 /// rigid-point formula, breaks these by orders of magnitude (the beam
@@ -918,14 +918,14 @@ fn tree8_fully_coupled(drive: gyroflex::model::DriveMode) -> Model {
 }
 
 /// Both formulations with a fully coupled wheel on every device of the
-/// tree (rigid points, a beam node and a nodal-data node, eq. (R32)–(R38)),
+/// tree (rigid points, a beam node and a nodal-data node, eq. (R32)–(R41)),
 /// at random states and wheel angles, in every drive mode (locked and
 /// prescribed channels included): accelerations and motor torques agree to
 /// 1e-11 relative (the bound and round-off argument of
 /// tests/recursive_agreement.rs), and the kinetic energies, momenta and
 /// centres of mass of the two formulations' motions (the wheels' centres of
-/// mass from the device points' motion, eq. (R39)) to 1e-12. Were the node
-/// wheel folded without its modal rows (eq. (R37)) or with the rigid-point
+/// mass from the device points' motion, eq. (R42)) to 1e-12. Were the node
+/// wheel folded without its modal rows (eq. (R40)) or with the rigid-point
 /// formula for its point, the accelerations or the energies would differ
 /// at the size of the wheel's share of the modal inertia, ~1e-2.
 #[test]

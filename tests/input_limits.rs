@@ -560,17 +560,6 @@ fn check_refuses_what_simulate_refuses_at_the_start() {
     );
 }
 
-/// A model the recursion refuses (a fully coupled wheel on a flexible
-/// node, docs/recursive.md §4) with `formulation = "recursive"`.
-#[test]
-fn the_recursive_formulation_on_a_model_it_refuses_is_refused_by_check() {
-    let dir = tempfile::tempdir().unwrap();
-    let text = common::recursion_refused_toml(Some("recursive"));
-    let p = write(dir.path(), "m.toml", &text);
-    let line = assert_check_rejects(&p, "solver.formulation");
-    assert!(line.contains("found \"recursive\""), "{line}");
-}
-
 // Input CSVs (`gyroflex simulate --input`, issue #11 item 10).
 
 fn csv_error(text: &str) -> String {

@@ -1,9 +1,14 @@
 //! No panic is reachable from an entry point with what the importer
 //! controls: a model whose chosen formulation cannot run it is refused by
-//! `fmi2Instantiate` (NULL, `fmi2Error` logged, no panic), a parameter
-//! choosing it by `fmi2ExitInitializationMode`, and a serialized state
-//! with a value no parameter can take by `fmi2SetFMUstate` — each with
-//! `fmi2Error` and a log line, never `fmi2Fatal`.
+//! the instance (`Instance::try_from_model`: an error naming
+//! `solver.formulation`, no panic), and a serialized state with a value no
+//! parameter can take by `fmi2SetFMUstate`, with `fmi2Error` and a log
+//! line, never `fmi2Fatal`.
+//!
+//! Every model a model file can express runs in both formulations
+//! (docs/recursive.md §4), so a `model.json` or a `solver.formulation`
+//! parameter can no longer ask the recursion for a model it refuses; the
+//! refusal is tested on a model changed in memory.
 
 mod common;
 
@@ -12,38 +17,27 @@ use gyroflex::model::schema::Formulation;
 use gyroflex::model::Model;
 use gyroflex_fmu::fmi2::*;
 use gyroflex_fmu::instance::{Instance, Logger};
-use std::ffi::CString;
 use std::ptr::null_mut;
 
 /// A model the recursion refuses (`recursive::Unsupported`): the
-/// flexible-array bus with a fully coupled imbalanced wheel on a flexible
-/// node (docs/recursive.md §4), with `formulation`.
+/// flexible-array bus whose left array carries its mass data both as
+/// particles and as modal invariants (which no model file can write), with
+/// `formulation`.
 fn refused_model(formulation: Formulation) -> Model {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../models/bus_4vscmg_flex_arrays.toml");
-    let mut text = std::fs::read_to_string(path).unwrap();
-    text.push_str(
-        r#"
-[[vscmg]]
-name = "imbalanced"
-body = "array_left"
-node = "tip"
-gimbal_axis = [0.0, 0.0, 1.0]
-spin_axis = [1.0, 0.0, 0.0]
-mass = 2.0
-wheel_mass = 1.0
-I_Gg = 0.01
-I_Ws = 0.02
-I_Wt = 0.01
-Omega0 = 300.0
-imbalance = { model = "fully_coupled", U_s = 1.0e-4, U_d = 2.0e-5 }
-"#,
-    );
-    let mut spec =
-        gyroflex::model::load::parse_str(&text, gyroflex::model::load::Format::Toml, "<refused>")
-            .unwrap();
+    let mut spec = gyroflex::model::load::read_file(&path).unwrap();
     spec.solver.formulation = formulation;
-    let m = Model::from_spec(&spec).unwrap();
+    let mut m = Model::from_spec(&spec).unwrap();
+    let b = m
+        .bodies
+        .iter()
+        .position(|b| b.name == "array_left")
+        .unwrap();
+    let f = m.bodies[b].flex.as_mut().unwrap();
+    f.invariants = Some(gyroflex::flex::invariants::ModalInvariants::from_particles(
+        f,
+    ));
     assert!(gyroflex::recursive::Workspace::try_new(&m).is_err());
     m
 }
@@ -66,76 +60,6 @@ fn the_recursion_on_a_model_it_refuses_is_not_a_runnable_model() {
     .err()
     .expect("refused");
     assert!(e.contains("solver.formulation"), "{e}");
-}
-
-#[test]
-fn instantiate_refuses_a_model_its_formulation_cannot_run_with_an_error_line() {
-    // Packaging refuses the model, so write its JSON into the FMU of the
-    // same model with the global formulation.
-    let global = refused_model(Formulation::Global);
-    let recursive = refused_model(Formulation::Recursive);
-    let err = gyroflex::package::build_fmu(
-        &recursive,
-        &std::env::temp_dir().join("never-written.fmu"),
-        &gyroflex::package::PackageOptions {
-            library: Some(cdylib()),
-        },
-    )
-    .unwrap_err();
-    assert!(err.contains("solver.formulation"), "{err}");
-    let mut u = package(&global);
-    std::fs::write(
-        u.root.join("resources/model.json"),
-        gyroflex::package::description::canonical_json(&recursive.spec),
-    )
-    .unwrap();
-    u.model = recursive;
-    let api = u.load();
-    let env = Env::default();
-    let cb = callbacks(&env);
-    let (n, g) = (
-        CString::new("refused").unwrap(),
-        CString::new(u.guid()).unwrap(),
-    );
-    let r = CString::new(u.resource_uri()).unwrap();
-    let c = unsafe { (api.Instantiate)(n.as_ptr(), 1, g.as_ptr(), r.as_ptr(), &cb, 0, 0) };
-    assert!(c.is_null());
-    let log = env.take();
-    assert_eq!(log.len(), 1, "{log:?}");
-    assert_eq!(log[0].status, fmi2Error, "{log:?}");
-    assert_eq!(log[0].category, "logStatusError");
-    assert!(log[0].message.starts_with("fmi2Instantiate: "), "{log:?}");
-    assert!(log[0].message.contains("recursive"), "{log:?}");
-    assert!(!log[0].message.contains("panic"), "{log:?}");
-}
-
-#[test]
-fn a_formulation_parameter_it_cannot_run_is_an_error_and_reset_recovers() {
-    let model = refused_model(Formulation::Global);
-    let u = package(&model);
-    let api = u.load();
-    let inst = Inst::new(&api, &u, "param");
-    let f = vr_of(&model, "solver.formulation");
-    unsafe {
-        assert_eq!((api.SetupExperiment)(inst.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-        assert_eq!((api.EnterInitializationMode)(inst.c), fmi2OK);
-        // An Enumeration: set as an Integer, 1 = recursive.
-        assert_eq!(
-            (api.SetInteger)(inst.c, [f].as_ptr(), 1, [1].as_ptr()),
-            fmi2OK
-        );
-        assert_eq!((api.ExitInitializationMode)(inst.c), fmi2Error);
-        let log = inst.env.take();
-        assert!(
-            log.iter().any(|l| l.status == fmi2Error
-                && l.message.contains("recursive")
-                && !l.message.contains("panic")),
-            "{log:?}"
-        );
-        assert_eq!((api.Reset)(inst.c), fmi2OK);
-    }
-    inst.setup_and_init(0.0, None);
-    assert_eq!(inst.step(0.0, 0.01), fmi2OK);
 }
 
 #[test]

@@ -65,7 +65,7 @@ pub(super) fn device_leaves(
             ds.r_el = nm.r_el;
             ds.zeta_n = nm.zeta_w;
             // The node point's position and elastic velocity, for the
-            // device point's motion (eq. (R39)).
+            // device point's motion (eq. (R42)).
             ds.rho_n = nm.rho;
             ds.v_el = Vector3::zeros();
             for (c, v) in fs.shape.iter().zip(eta_d) {

@@ -102,7 +102,7 @@ pub(super) fn motion(model: &Model, ws: &Workspace, x: &[f64], out: &mut Motion)
         let ds = &ws.dev[i];
         let c_n = ws.bodies[d.body].C_N_B * ds.r_el;
         let (g_N, s_N, t_N) = device_axes(d, &c_n, x[l.gamma().start + i]);
-        // The device point, eq. (R39): a rigid point `p`, or the node at
+        // The device point, eq. (R42): a rigid point `p`, or the node at
         // `ρ_n` moving elastically at `ρ̇_n` (both left by the last pass).
         let bm = &out.bodies[d.body];
         let (rho, v_el) = match (d.node, &model.bodies[d.body].flex) {

@@ -215,7 +215,7 @@ fn check_device(model: &Model, d: &Device) -> Result<(), Unsupported> {
         theta0: _,
         // Both imbalance models, on rigid points and on flexible nodes: the
         // simple model's loads are point loads (docs/recursive.md §10), the
-        // fully coupled wheel a 6-D leaf (§12, eq. (R32)–(R39)).
+        // fully coupled wheel a 6-D leaf (§12, eq. (R32)–(R42)).
         imbalance: _,
     } = d;
     if *body >= model.bodies.len() {

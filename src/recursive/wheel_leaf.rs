@@ -6,7 +6,7 @@
 //! their motion subspaces are `[axis; 0]` and their velocity-product
 //! accelerations `[ζ; 0]`. `P` is a rigid point of the body (eq. (R34)) or
 //! a flexible node, whose frame moves with the body's modal rates (eq.
-//! (R36)–(R38)): the articulated inertia then also enters the body's modal
+//! (R39)–(R41)): the articulated inertia then also enters the body's modal
 //! rows, as a child body's on a node does (eq. (R21)).
 
 use super::flex::node_motion;
@@ -23,9 +23,9 @@ use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 /// forces about `P` of the rotor and gimbal, joint axes, velocity-product
 /// accelerations, the articulated `(U, D, 𝑢)` of each free joint, the
 /// transform from the body origin to `P` (to the node frame at `P` on a
-/// node) and `P`'s velocity-product acceleration (eq. (R32)–(R34), (R36)),
+/// node) and `P`'s velocity-product acceleration (eq. (R32)–(R34), (R39)),
 /// and on a flexible node the columns `N_m` of the body's modal rates in
-/// `P`'s motion (eq. (R36), sized in `Workspace::try_new`).
+/// `P`'s motion (eq. (R39), sized in `Workspace::try_new`).
 #[derive(Debug, Clone, Default)]
 pub(super) struct WheelLeaf {
     i_w: Matrix6<f64>,
@@ -51,10 +51,10 @@ pub(super) struct WheelLeaf {
 /// transform from the body origin to `P` (eq. (R34)), `P`'s
 /// velocity-product acceleration, the angular velocity of the frame the
 /// device's axes are fixed in and gravity, in that frame's components. On
-/// a flexible node, eq. (R36): `X = X_Bn`, `c_P = [Rᵀ ζ_nω; Rᵀ ζ_nv]`,
+/// a flexible node, eq. (R39): `X = X_Bn`, `c_P = [Rᵀ ζ_nω; Rᵀ ζ_nv]`,
 /// `ω_n = Rᵀ (ω + ω_el)`, with the columns `N_m` written into the leaf and
 /// the node's rotation, position and elastic velocity into the device
-/// scratch (eq. (R39)).
+/// scratch (eq. (R42)).
 fn carrier(
     model: &Model,
     ws: &mut Workspace,
@@ -102,9 +102,9 @@ fn carrier(
 
 /// Pass 1 for the fully coupled device `i`: the rotor (eq. (R32)) and
 /// gimbal (eq. (R33)) leaves, in the components of the frame the device's
-/// axes are fixed in (the body's, or the node's, eq. (R36)), and their
+/// axes are fixed in (the body's, or the node's, eq. (R39)), and their
 /// articulated inertia and bias moved to the carrying body's origin (eq.
-/// (R34)) and, on a flexible node, into its modal rows (eq. (R37)).
+/// (R34)) and, on a flexible node, into its modal rows (eq. (R40)).
 pub(super) fn coupled_leaves(
     model: &Model,
     ws: &mut Workspace,
@@ -177,14 +177,14 @@ pub(super) fn coupled_leaves(
         (&mut wl.u_g, &mut wl.d_g, &mut wl.uu_g),
     )
     .map_err(|_| DynamicsError::MassMatrixNotPositiveDefinite { pivot: nu + i })?;
-    // From P to the body origin, eq. (R34), (R37): a_P = X a_B (+ Σ N_m
+    // From P to the body origin, eq. (R34), (R40): a_P = X a_B (+ Σ N_m
     // η̈_m on a node) + c_P.
     wl.x_p = x_p;
     wl.c_p = c_p;
     let xt = x_p.transpose();
     let pa = pa_g + ia_g * c_p;
     if let Some(fi) = ws.bodies[d.body].flex.filter(|_| d.node.is_some()) {
-        // The body's modal rows, eq. (R37): M_rη,m += Xᵀ Iᵃ N_m,
+        // The body's modal rows, eq. (R40): M_rη,m += Xᵀ Iᵃ N_m,
         // M_ηη,mn += N_mᵀ Iᵃ N_n, p_η,m += N_m·p'.
         let fs = &mut ws.flex[fi];
         for m in 0..fs.nm {
@@ -203,7 +203,7 @@ pub(super) fn coupled_leaves(
 }
 
 /// Pass 3 for the fully coupled device `i`: `P`'s acceleration (with the
-/// body's modal accelerations on a node, eq. (R38)), the gimbal and rotor
+/// body's modal accelerations on a node, eq. (R41)), the gimbal and rotor
 /// accelerations and the torques of the kinematic channels (eq. (R35)).
 pub(super) fn coupled_accelerations(model: &Model, ws: &mut Workspace, i: usize, load: Load) {
     let l = ws.layout;

@@ -145,7 +145,7 @@ pub(super) struct DeviceScratch {
     pub(super) w_n: Vector3<f64>,
     /// On a flexible node: the node point's position `ρ_n` from the body
     /// origin and its elastic velocity `ρ̇_n` (body components), eq. (R15),
-    /// for the device point's motion (eq. (R39)).
+    /// for the device point's motion (eq. (R42)).
     pub(super) rho_n: Vector3<f64>,
     pub(super) v_el: Vector3<f64>,
 }
@@ -241,7 +241,7 @@ impl Workspace {
                 None => Vec::new(),
             })
             .collect();
-        // A fully coupled wheel on a node: its node's 6-D columns (eq. (R36)).
+        // A fully coupled wheel on a node: its node's 6-D columns (eq. (R39)).
         let mut wheel = vec![super::wheel_leaf::WheelLeaf::default(); model.devices.len()];
         for (w, d) in wheel.iter_mut().zip(&model.devices) {
             if let (true, Some(_)) = (d.fully_coupled(), d.node) {

@@ -48,7 +48,7 @@ pub struct DeviceMotion {
     pub t_N: Vector3<f64>,
     /// Position and velocity of the device point, N: what the observers
     /// need of a fully coupled wheel (docs/derivation.md (14.13)): the
-    /// rigid point's, or the node's (docs/recursive.md (R39)).
+    /// rigid point's, or the node's (docs/recursive.md (R42)).
     pub r_N: Vector3<f64>,
     pub v_N: Vector3<f64>,
 }

@@ -184,38 +184,3 @@ beam = {{ length = 1.0, EI_y = 1.0, EI_z = 1.0, EA = 1.0e6, GJ = 1.0, mass_per_l
 "#
     )
 }
-
-/// A model the recursive formulation refuses (`recursive::Unsupported`):
-/// `models/bus_4vscmg_flex_arrays.toml` with a fully coupled imbalanced
-/// wheel on a flexible node (docs/recursive.md §4), its `[solver]` asking
-/// for `formulation` (`None`: the file's default, `auto`).
-pub fn recursion_refused_toml(formulation: Option<&str>) -> String {
-    let mut text =
-        std::fs::read_to_string(models_dir().join("bus_4vscmg_flex_arrays.toml")).unwrap();
-    assert!(text.contains("[solver]\n") && !text.contains("formulation"));
-    if let Some(f) = formulation {
-        text = text.replacen(
-            "[solver]\n",
-            &format!("[solver]\nformulation = \"{f}\"\n"),
-            1,
-        );
-    }
-    text.push_str(
-        r#"
-[[vscmg]]
-name = "imbalanced"
-body = "array_left"
-node = "tip"
-gimbal_axis = [0.0, 0.0, 1.0]
-spin_axis = [1.0, 0.0, 0.0]
-mass = 2.0
-wheel_mass = 1.0
-I_Gg = 0.01
-I_Ws = 0.02
-I_Wt = 0.01
-Omega0 = 300.0
-imbalance = { model = "fully_coupled", U_s = 1.0e-4, U_d = 2.0e-5 }
-"#,
-    );
-    text
-}
