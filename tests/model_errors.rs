@@ -653,13 +653,8 @@ fn documented_example_is_valid_in_both_formats() {
     assert_eq!(got, want);
 }
 
-/// A value of the right type that the nodal data's rules refuse (a
-/// negative mass, a repeated node name, a mode that moves the hinge node)
-/// is also reported in the data file, at the field in it, not at the
-/// inlined copy `body[1].flex.nodal…` that the user never wrote.
-#[test]
-fn invalid_nodal_file_data_name_the_file_and_the_field_in_it() {
-    let model = r#"
+/// A free bus with a flexible panel whose modes come from `nd.json`.
+const NODAL_FILE_MODEL: &str = r#"
 name = "n"
 [[body]]
 name = "bus"
@@ -678,6 +673,13 @@ type = "fixed"
 [body.flex]
 nodal_file = "nd.json"
 "#;
+
+/// A value of the right type that the nodal data's rules refuse (a
+/// negative mass, a repeated node name, a mode that moves the hinge node)
+/// is also reported in the data file, at the field in it, not at the
+/// inlined copy `body[1].flex.nodal…` that the user never wrote.
+#[test]
+fn invalid_nodal_file_data_name_the_file_and_the_field_in_it() {
     let data = |mass_b: f64, name_b: &str, phi_root: f64| {
         format!(
             r#"{{"nodes": [{{"name": "a", "position": [0.0, 0.0, 0.0], "mass": 1.0}},
@@ -696,7 +698,7 @@ nodal_file = "nd.json"
     for (json, want) in cases {
         let dir = tempfile::tempdir().unwrap();
         write(&dir, "nd.json", &json);
-        let p = write(&dir, "m.toml", model);
+        let p = write(&dir, "m.toml", NODAL_FILE_MODEL);
         let e = lib_error(&p);
         assert_eq!(e.path, "body[1].flex.nodal_file", "{e}");
         assert!(e.message.contains("nd.json"), "{e}");
@@ -715,26 +717,7 @@ fn bad_value_in_a_nodal_file_names_the_file_and_the_field() {
         "nd.json",
         r#"{"nodes": [{"name": "a", "position": [0.0, 0.0, 0.0], "mass": "x"}], "modes": []}"#,
     );
-    let model = r#"
-name = "n"
-[[body]]
-name = "bus"
-parent = "ground"
-mass = 10.0
-inertia = [1.0, 1.0, 1.0]
-[body.joint]
-type = "free"
-[[body]]
-name = "panel"
-parent = "bus"
-mass = 0.0
-inertia = [0.0, 0.0, 0.0]
-[body.joint]
-type = "fixed"
-[body.flex]
-nodal_file = "nd.json"
-"#;
-    let p = write(&dir, "m.toml", model);
+    let p = write(&dir, "m.toml", NODAL_FILE_MODEL);
     let e = lib_error(&p);
     assert_eq!(e.path, "body[1].flex.nodal_file", "{e}");
     assert!(e.message.contains("nd.json"), "{e}");
