@@ -318,84 +318,13 @@ pub fn accelerations(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inpu
     let a_c = al.cross(&cl.r) + om.cross(&om.cross(&cl.r));
 
     // Devices, eq. (15.3); the reduced inertia and torque, eq. (15.4)–(15.5).
-    let gam = &x[l.gamma()];
-    let gdot = &x[l.gamma_dot()];
-    let omg = &x[l.omega()];
-    let mut i_red = cl.i0;
-    let mut hdot_sum = V3::zeros();
-    let mut t_elim = V3::zeros();
-    for (i, (d, sc)) in cl.units.iter().zip(cl.scratch.iter_mut()).enumerate() {
-        let (sg, cg) = gam[i].sin_cos();
-        let g = d.g;
-        let s = d.s0 * cg + d.t0 * sg;
-        let t = d.t0 * cg - d.s0 * sg;
-        let gd = gdot[i];
-        let h = s * (d.j_s * s.dot(&om) + d.i_ws * omg[i])
-            + t * (d.j_t * t.dot(&om))
-            + g * (d.j_g * (g.dot(&om) + gd));
-        let acc = al + om.cross(&g) * gd;
-        let s_acc = s.dot(&acc);
-        let hdot = s * (d.j_s * s_acc)
-            + t * (d.j_t * t.dot(&acc))
-            + g * (d.j_g * g.dot(&acc))
-            + (om + g * gd).cross(&h);
-        hdot_sum += hdot;
-        let q_g = -g.dot(&hdot);
-        let q_s = -d.i_ws * s_acc;
-        let ws_ = &mut ws.devices[i];
-        match d.gimbal {
-            Channel::Torque => {
-                ws_.u_g = inputs.u_g_cmd[i];
-                t_elim += g * (q_g + ws_.u_g);
-            }
-            Channel::Servo => {
-                ws_.u_g = servo(d.j_g, d.g_bw, d.g_lim, inputs.gamma_dot_cmd[i], gd);
-                t_elim += g * (q_g + ws_.u_g);
-            }
-            Channel::Prescribed | Channel::Locked => {}
-        }
-        match d.wheel {
-            Channel::Torque => {
-                ws_.u_s = inputs.u_s_cmd[i];
-                t_elim += s * (q_s + ws_.u_s);
-            }
-            Channel::Servo => {
-                ws_.u_s = servo(d.i_ws, d.w_bw, d.w_lim, inputs.omega_cmd[i], omg[i]);
-                t_elim += s * (q_s + ws_.u_s);
-            }
-            Channel::Prescribed => t_elim += s * (d.i_ws * inputs.omega_dot_cmd[i]),
-            Channel::Locked => {}
-        }
-        // I_red += κ ŝŝᵀ, eq. (15.4).
-        let ks = s * d.kappa;
-        i_red += ks * s.transpose();
-        *sc = UnitScratch { s, q_g, q_s };
-    }
+    let channels = (&x[l.gamma()], &x[l.gamma_dot()], &x[l.omega()]);
+    let (i_red, hdot_sum, t_elim) = device_terms(cl, &mut ws.devices, channels, (&al, &om), inputs);
 
     // Loads at the origin and at points, B components, and their power,
     // eq. (15.5), (15.7).
     let c_bn = bs.c_nb.transpose();
-    let mut f_o = V3::zeros();
-    let mut t_o = V3::zeros();
-    let mut power = 0.0;
-    if body.external_load {
-        f_o = inputs.f_ext[0];
-        t_o = inputs.t_ext[0];
-        power += f_o.dot(&bs.vel) + t_o.dot(&om);
-    }
-    for load in &body.loads {
-        let LoadSite::Point(p) = load.site else {
-            continue;
-        };
-        let (mut f, mut t) = (inputs.load_f[load.index], inputs.load_t[load.index]);
-        if load.frame == LoadFrame::Inertial {
-            f = c_bn * f;
-            t = c_bn * t;
-        }
-        f_o += f;
-        t_o += p.cross(&f) + t;
-        power += f.dot(&(bs.vel + om.cross(&p))) + t.dot(&om);
-    }
+    let (f_o, t_o, power) = body_loads(body, inputs, &c_bn, &bs.vel, &om);
     ws.ext_power = power;
     let ic = body.I_C_B;
     let t_red = t_o - (ic * al + om.cross(&(ic * om)) + hdot_sum) - t_elim;
@@ -403,25 +332,7 @@ pub fn accelerations(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inpu
 
     let rho_c = body.r_CB_B;
     let alpha = if cl.free_body {
-        // Decoupled about the centre of mass, eq. (15.8).
-        if body.mass.is_nan() || body.mass <= 0.0 {
-            return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: 0 });
-        }
-        let Some(ch) = i_red.cholesky() else {
-            return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: 3 });
-        };
-        let alpha = ch.solve(&(t_red - rho_c.cross(&f_o)));
-        let lin = bs.c_nb * ((f_c + f_o) / body.mass - alpha.cross(&cl.r));
-        let ut = if cl.fm_identity {
-            lin
-        } else {
-            jt.C_P_Fm.transpose() * lin
-        };
-        let ur = if cl.f_identity {
-            alpha
-        } else {
-            jt.C_B_F.transpose() * alpha
-        };
+        let (ut, ur, alpha) = free_body_solve(cl, body, &bs, i_red, t_red, (f_o, f_c))?;
         ws.zdot[..3].copy_from_slice(ut.as_slice());
         ws.zdot[3..6].copy_from_slice(ur.as_slice());
         ws.tau_drive.fill(0.0);
@@ -459,15 +370,174 @@ pub fn accelerations(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inpu
         alpha
     };
     // Back substitution and required torques, eq. (15.6).
-    for (i, (d, sc)) in cl.units.iter().zip(&cl.scratch).enumerate() {
-        let ws_ = &mut ws.devices[i];
-        let g_alpha = d.j_g * d.g.dot(&alpha);
-        let s_alpha = d.i_ws * sc.s.dot(&alpha);
+    let units = (&cl.units[..], &cl.scratch[..]);
+    back_substitute(
+        units,
+        &mut ws.devices,
+        &mut ws.zdot,
+        &alpha,
+        inputs,
+        (nu, nd),
+    );
+    Ok(())
+}
+
+/// Every device's momentum rate and, for its driven channels, the motor
+/// torque (set in `devices`) and the eliminated channel's torque on the
+/// body, eq. (15.3); the reduced inertia `I_red = I₀ + Σ κ ŝŝᵀ` and the
+/// sums of (15.4)–(15.5): `(I_red, Σ ḣ, T_elim)`. The channels' states are
+/// `(γ, γ̇, Ω)`, the body's bias angular acceleration and rate `(α₀, ω)`.
+fn device_terms(
+    cl: &mut RigidCluster,
+    devices: &mut [super::workspace::DeviceKinematics],
+    (gam, gdot, omg): (&[f64], &[f64], &[f64]),
+    (al, om): (&V3, &V3),
+    inputs: &Inputs,
+) -> (Matrix3<f64>, V3, V3) {
+    let (al, om) = (*al, *om);
+    let mut i_red = cl.i0;
+    let mut hdot_sum = V3::zeros();
+    let mut t_elim = V3::zeros();
+    for (i, (d, sc)) in cl.units.iter().zip(cl.scratch.iter_mut()).enumerate() {
+        let (sg, cg) = gam[i].sin_cos();
+        let g = d.g;
+        let s = d.s0 * cg + d.t0 * sg;
+        let t = d.t0 * cg - d.s0 * sg;
+        let gd = gdot[i];
+        let h = s * (d.j_s * s.dot(&om) + d.i_ws * omg[i])
+            + t * (d.j_t * t.dot(&om))
+            + g * (d.j_g * (g.dot(&om) + gd));
+        let acc = al + om.cross(&g) * gd;
+        let s_acc = s.dot(&acc);
+        let hdot = s * (d.j_s * s_acc)
+            + t * (d.j_t * t.dot(&acc))
+            + g * (d.j_g * g.dot(&acc))
+            + (om + g * gd).cross(&h);
+        hdot_sum += hdot;
+        let q_g = -g.dot(&hdot);
+        let q_s = -d.i_ws * s_acc;
+        let ws_ = &mut devices[i];
+        match d.gimbal {
+            Channel::Torque => {
+                ws_.u_g = inputs.u_g_cmd[i];
+                t_elim += g * (q_g + ws_.u_g);
+            }
+            Channel::Servo => {
+                ws_.u_g = servo(d.j_g, d.g_bw, d.g_lim, inputs.gamma_dot_cmd[i], gd);
+                t_elim += g * (q_g + ws_.u_g);
+            }
+            Channel::Prescribed | Channel::Locked => {}
+        }
+        match d.wheel {
+            Channel::Torque => {
+                ws_.u_s = inputs.u_s_cmd[i];
+                t_elim += s * (q_s + ws_.u_s);
+            }
+            Channel::Servo => {
+                ws_.u_s = servo(d.i_ws, d.w_bw, d.w_lim, inputs.omega_cmd[i], omg[i]);
+                t_elim += s * (q_s + ws_.u_s);
+            }
+            Channel::Prescribed => t_elim += s * (d.i_ws * inputs.omega_dot_cmd[i]),
+            Channel::Locked => {}
+        }
+        // I_red += κ ŝŝᵀ, eq. (15.4).
+        let ks = s * d.kappa;
+        i_red += ks * s.transpose();
+        *sc = UnitScratch { s, q_g, q_s };
+    }
+    (i_red, hdot_sum, t_elim)
+}
+
+/// A free hinge without springs, dampers or drives, decoupled about the
+/// centre of mass, eq. (15.8): the body's angular acceleration `α` from the
+/// reduced inertia `i_red` and torque `t_red` (about the origin, moved to
+/// the centre of mass by `ρ_c × F_o`), and the hinge's translational and
+/// rotational speed rates `(u̇_t, u̇_r, α)` in its frames; `F_o` the
+/// applied force at the origin, `F_c` the weight and inertial force of the
+/// body (B components).
+fn free_body_solve(
+    cl: &RigidCluster,
+    body: &crate::model::Body,
+    bs: &BodyState,
+    i_red: Matrix3<f64>,
+    t_red: V3,
+    (f_o, f_c): (V3, V3),
+) -> Result<(V3, V3, V3), DynamicsError> {
+    let jt = &body.joint;
+    if body.mass.is_nan() || body.mass <= 0.0 {
+        return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: 0 });
+    }
+    let Some(ch) = i_red.cholesky() else {
+        return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: 3 });
+    };
+    let alpha = ch.solve(&(t_red - body.r_CB_B.cross(&f_o)));
+    let lin = bs.c_nb * ((f_c + f_o) / body.mass - alpha.cross(&cl.r));
+    let ut = if cl.fm_identity {
+        lin
+    } else {
+        jt.C_P_Fm.transpose() * lin
+    };
+    let ur = if cl.f_identity {
+        alpha
+    } else {
+        jt.C_B_F.transpose() * alpha
+    };
+    Ok((ut, ur, alpha))
+}
+
+/// The loads on the body at its origin, B components (the origin load and
+/// every point load moved to the origin), and their power, eq. (15.5),
+/// (15.7): `(F_o, T_o, P)`.
+fn body_loads(
+    body: &crate::model::Body,
+    inputs: &Inputs,
+    c_bn: &Matrix3<f64>,
+    vel: &V3,
+    om: &V3,
+) -> (V3, V3, f64) {
+    let mut f_o = V3::zeros();
+    let mut t_o = V3::zeros();
+    let mut power = 0.0;
+    if body.external_load {
+        f_o = inputs.f_ext[0];
+        t_o = inputs.t_ext[0];
+        power += f_o.dot(vel) + t_o.dot(om);
+    }
+    for load in &body.loads {
+        let LoadSite::Point(p) = load.site else {
+            continue;
+        };
+        let (mut f, mut t) = (inputs.load_f[load.index], inputs.load_t[load.index]);
+        if load.frame == LoadFrame::Inertial {
+            f = c_bn * f;
+            t = c_bn * t;
+        }
+        f_o += f;
+        t_o += p.cross(&f) + t;
+        power += f.dot(&(vel + om.cross(&p))) + t.dot(om);
+    }
+    (f_o, t_o, power)
+}
+
+/// The channels' accelerations and the kinematic channels' required motor
+/// torques from the body's angular acceleration `alpha`, eq. (15.6).
+fn back_substitute(
+    (units, scratch): (&[Unit], &[UnitScratch]),
+    devices: &mut [super::workspace::DeviceKinematics],
+    zdot: &mut [f64],
+    alpha: &V3,
+    inputs: &Inputs,
+    (nu, nd): (usize, usize),
+) {
+    for (i, (d, sc)) in units.iter().zip(scratch).enumerate() {
+        let ws_ = &mut devices[i];
+        let g_alpha = d.j_g * d.g.dot(alpha);
+        let s_alpha = d.i_ws * sc.s.dot(alpha);
         if d.gimbal.is_kinematic() {
-            ws.zdot[nu + i] = 0.0;
+            zdot[nu + i] = 0.0;
             ws_.u_g = g_alpha - sc.q_g;
         } else {
-            ws.zdot[nu + i] = (sc.q_g + ws_.u_g - g_alpha) / d.j_g;
+            zdot[nu + i] = (sc.q_g + ws_.u_g - g_alpha) / d.j_g;
         }
         match d.wheel {
             Channel::Prescribed | Channel::Locked => {
@@ -476,13 +546,12 @@ pub fn accelerations(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inpu
                 } else {
                     0.0
                 };
-                ws.zdot[nu + nd + i] = od;
+                zdot[nu + nd + i] = od;
                 ws_.u_s = s_alpha + d.i_ws * od - sc.q_s;
             }
-            _ => ws.zdot[nu + nd + i] = (sc.q_s + ws_.u_s - s_alpha) / d.i_ws,
+            _ => zdot[nu + nd + i] = (sc.q_s + ws_.u_s - s_alpha) / d.i_ws,
         }
     }
-    Ok(())
 }
 
 /// The motion of the body and the devices' frames at `x` (N components),
