@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{build, random_state, spec_named, Rng};
+use common::{agreement_state as state, build, spec_named, Rng};
 use gyroflex::dynamics::{self, global_matrices};
 use gyroflex::integrate::rk4::Rk4;
 use gyroflex::integrate::OdeSystem;
@@ -42,32 +42,6 @@ fn tree8(drive: DriveMode) -> Model {
     }
     s.bodies[2].external_load = false;
     build(&s)
-}
-
-/// Random state (`common::random_state`, wheel speeds up to ±500 rad/s) with
-/// the gimbal rates of locked gimbals set to 0, as the model requires. Modal
-/// coordinates are scaled to [−0.05, 0.05] (mass-normalised beam modes:
-/// elastic displacements up to ~0.03 m and rotations up to ~0.05 rad, large
-/// enough for the foreshortening and the Cayley rotation to matter at 1e-11,
-/// and within the validity of the consistent stiffening, whose second-order
-/// mass matrix (docs/derivation.md (10.13)) is positive definite only for
-/// small slopes); modal rates stay in [−1, 1].
-fn state(m: &Model, rng: &mut Rng) -> Vec<f64> {
-    let mut x = random_state(m, rng, 500.0);
-    for b in &m.bodies {
-        if let Some(f) = &b.flex {
-            for v in &mut x[f.q_offset..f.q_offset + f.n_modes] {
-                *v *= 0.05;
-            }
-        }
-    }
-    let l = StateLayout::of(m);
-    for (i, d) in m.devices.iter().enumerate() {
-        if d.gimbal == Channel::Locked {
-            x[l.gamma_dot().start + i] = 0.0;
-        }
-    }
-    x
 }
 
 /// Random inputs of O(1) (torques, rates) to O(10) (loads, wheel commands).

@@ -16,15 +16,15 @@
 
 mod common;
 
-use common::{build, random_state, spec_named, torque_free, with_dopri, Rng};
+use common::{agreement_state as state, build, spec_named, torque_free, with_dopri, Rng};
 use gyroflex::dynamics;
 use gyroflex::model::flex_build::build_flex;
 use gyroflex::model::schema::{DriveMode, LoadFrame, LoadSpec, ModelFile};
 use gyroflex::model::sid::sid_spec;
-use gyroflex::model::{Channel, Model};
+use gyroflex::model::Model;
 use gyroflex::recursive;
 use gyroflex::simulation::{Engine, Simulation};
-use gyroflex::system::{Inputs, StateLayout};
+use gyroflex::system::Inputs;
 use nalgebra::Vector3;
 
 const DRIVES: [DriveMode; 3] = [DriveMode::Torque, DriveMode::Servo, DriveMode::Prescribed];
@@ -134,27 +134,6 @@ fn assert_sid(m: &Model, stiffened: usize) {
         }
     }
     assert_eq!(n, stiffened, "{}: stiffened SID bodies", m.name);
-}
-
-/// Random state (wheel speeds to ±500 rad/s), the modal coordinates scaled
-/// to ±0.05 (within the stiffening's validity, docs/derivation.md (10.13),
-/// as tests/recursive_agreement.rs), locked gimbals at rest.
-fn state(m: &Model, rng: &mut Rng) -> Vec<f64> {
-    let mut x = random_state(m, rng, 500.0);
-    for b in &m.bodies {
-        if let Some(f) = &b.flex {
-            for v in &mut x[f.q_offset..f.q_offset + f.n_modes] {
-                *v *= 0.05;
-            }
-        }
-    }
-    let l = StateLayout::of(m);
-    for (i, d) in m.devices.iter().enumerate() {
-        if d.gimbal == Channel::Locked {
-            x[l.gamma_dot().start + i] = 0.0;
-        }
-    }
-    x
 }
 
 fn random_vector(rng: &mut Rng, scale: f64) -> Vector3<f64> {

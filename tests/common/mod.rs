@@ -94,6 +94,32 @@ impl Rng {
     }
 }
 
+/// Random state ([`random_state`], wheel speeds up to ±500 rad/s) with
+/// the gimbal rates of locked gimbals set to 0, as the model requires. Modal
+/// coordinates are scaled to [−0.05, 0.05] (mass-normalised beam modes:
+/// elastic displacements up to ~0.03 m and rotations up to ~0.05 rad, large
+/// enough for the foreshortening and the Cayley rotation to matter at 1e-11,
+/// and within the validity of the consistent stiffening, whose second-order
+/// mass matrix (docs/derivation.md (10.13)) is positive definite only for
+/// small slopes); modal rates stay in [−1, 1].
+pub fn agreement_state(m: &Model, rng: &mut Rng) -> Vec<f64> {
+    let mut x = random_state(m, rng, 500.0);
+    for b in &m.bodies {
+        if let Some(f) = &b.flex {
+            for v in &mut x[f.q_offset..f.q_offset + f.n_modes] {
+                *v *= 0.05;
+            }
+        }
+    }
+    let l = StateLayout::of(m);
+    for (i, d) in m.devices.iter().enumerate() {
+        if d.gimbal == gyroflex::model::Channel::Locked {
+            x[l.gamma_dot().start + i] = 0.0;
+        }
+    }
+    x
+}
+
 /// A random state: coordinates in [-1, 1] (unit quaternions), speeds and
 /// gimbal rates in [-1, 1], wheel speeds in [-scale_omega, scale_omega].
 pub fn random_state(model: &Model, rng: &mut Rng, scale_omega: f64) -> Vec<f64> {
