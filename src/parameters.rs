@@ -1293,7 +1293,7 @@ mod tests {
         let model = crate::examples::builtin().unwrap();
         let mut spec = model.spec.clone();
         let key = ParamKey::SolverMethod;
-        assert_eq!(key.get(&spec), 0.0, "the example uses rk4");
+        assert_eq!(key.get(&spec), 2.0, "the example uses dop853");
         for (word, value, _) in METHOD_TYPE.items {
             key.set(&mut spec, f64::from(*value));
             assert_eq!(spec.solver.method.name(), *word);

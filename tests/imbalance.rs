@@ -476,6 +476,8 @@ fn balanced_models_are_bit_identical_to_before() {
         let out = Command::new(env!("CARGO_BIN_EXE_gyroflex"))
             .args(["simulate", "-q", &format!("{root}/models/{name}.toml")])
             .args(["--t-end", "0.5", "--dt-out", "0.1"])
+            // The fixtures' solver (the bus models' former default).
+            .args(["--method", "rk4", "--step", "0.001"])
             .output()
             .unwrap();
         assert!(out.status.success(), "{name}: {:?}", out.stderr);

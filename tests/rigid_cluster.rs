@@ -406,7 +406,7 @@ fn torqued_bus_difference(s: gyroflex::model::schema::ModelFile) -> (f64, f64, f
 }
 
 /// The whole torqued-bus run, fixed-step RK4 (h = 1 ms, the model's
-/// solver): every step is the same on both paths, so the trajectories
+/// former solver): every step is the same on both paths, so the trajectories
 /// differ only by the derivative's round-off (≤ 1e-13 relative, above)
 /// accumulated over 20,000 steps and amplified by the gimbal dynamics
 /// (measured 2e-14 quaternion, 1.1e-11 rad); bound 1e-10 (quaternion and
@@ -414,7 +414,10 @@ fn torqued_bus_difference(s: gyroflex::model::schema::ModelFile) -> (f64, f64, f
 /// relative gave 9.4e-6 quaternion and 5.3e-3 rad (checked once).
 #[test]
 fn whole_torqued_bus_run_matches_the_general_path_with_rk4() {
-    let (dq, dg, travel) = torqued_bus_difference(common::spec_named("bus_4vscmg"));
+    let mut spec = common::spec_named("bus_4vscmg");
+    spec.solver.method = gyroflex::model::schema::Method::Rk4;
+    spec.solver.step = 1e-3;
+    let (dq, dg, travel) = torqued_bus_difference(spec);
     println!("torqued bus, RK4 1 ms, cluster vs general: max |Δq| = {dq:.2e}, max |Δγ|, |Δγ̇| = {dg:.2e} (gimbals travel {travel:.2} rad)");
     assert!(travel > 0.5, "the gimbals must travel large angles");
     assert!(dq < 1e-10 && dg < 1e-10, "{dq:e} {dg:e}");
@@ -452,6 +455,8 @@ fn simulate_output_matches_the_general_paths_fixture() {
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_gyroflex"))
         .args(["simulate", "-q", &format!("{root}/models/bus_4vscmg.toml")])
         .args(["--t-end", "0.5", "--dt-out", "0.1"])
+        // The fixture's solver (the model's former default).
+        .args(["--method", "rk4", "--step", "0.001"])
         .output()
         .unwrap();
     assert!(out.status.success());

@@ -56,9 +56,10 @@ fn dense_output_rows_match_stepping_to_each_row() {
     assert!(worst > 0.0, "the two runs took the same steps");
 }
 
-/// `--method`, `--rtol`, `--atol` override the model file: the same run
-/// with `--method dop853` writes other values than the file's RK4, and
-/// equal ones to a model file that says dop853.
+/// `--method`, `--step`, `--rtol`, `--atol` override the model file: the
+/// same run with `--method rk4 --step 0.001` writes other values than the
+/// file's DOP853, and equal ones to a model file that says rk4; and
+/// `--rtol` alone changes the file's DOP853 run like a file with that rtol.
 #[test]
 fn solver_flags_override_the_model_file() {
     let out = |args: &[&str]| {
@@ -70,18 +71,27 @@ fn solver_flags_override_the_model_file() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8(o.stdout).unwrap()
     };
-    let rk4 = out(&[]);
-    let dop = out(&["--method", "dop853", "--rtol", "1e-9", "--atol", "1e-12"]);
-    assert_ne!(rk4, dop);
+    let file = out(&[]);
+    let rk4 = out(&["--method", "rk4", "--step", "0.001"]);
+    assert_ne!(file, rk4);
+    let loose = out(&["--rtol", "1e-6", "--atol", "1e-9"]);
+    assert_ne!(file, loose);
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(models_dir().join("bus_4vscmg.toml")).unwrap();
-    let file_solver = "[solver]\nmethod = \"rk4\"\nstep = 0.001\n";
+    let file_solver = "method = \"dop853\"\nrtol = 1e-10\natol = 1e-13\n";
     assert!(text.contains(file_solver));
-    let dop853 = "[solver]\nmethod = \"dop853\"\nstep = 0.001\nrtol = 1e-9\natol = 1e-12\n";
-    let path = dir.path().join("m.toml");
-    std::fs::write(&path, text.replace(file_solver, dop853)).unwrap();
-    let from_file = out(&[path.to_str().unwrap()]);
-    assert_eq!(dop, from_file);
+    let write = |name: &str, solver: &str| {
+        let path = dir.path().join(name);
+        std::fs::write(&path, text.replace(file_solver, solver)).unwrap();
+        path
+    };
+    let rk4_file = write("rk4.toml", "method = \"rk4\"\nstep = 0.001\n");
+    assert_eq!(rk4, out(&[rk4_file.to_str().unwrap()]));
+    let loose_file = write(
+        "loose.toml",
+        "method = \"dop853\"\nrtol = 1e-6\natol = 1e-9\n",
+    );
+    assert_eq!(loose, out(&[loose_file.to_str().unwrap()]));
 }
 
 /// A bad flag is refused with what was expected.

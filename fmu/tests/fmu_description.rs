@@ -267,7 +267,7 @@ fn model_description_is_complete_and_legal_for_every_model() {
             model.simulation.dt_out
         );
         // A tolerance only for the adaptive integrator.
-        if model.solver.method == gyroflex::model::schema::Method::Dopri5 {
+        if model.solver.method.is_adaptive() {
             assert_eq!(de["tolerance"].parse::<f64>().unwrap(), model.solver.rtol);
         } else {
             assert!(!de.contains_key("tolerance"), "{p}: {de:?}");

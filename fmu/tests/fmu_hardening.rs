@@ -22,8 +22,11 @@ fn model_file(name: &str) -> std::path::PathBuf {
         .unwrap_or_else(|| panic!("no model {name}"))
 }
 
+/// The built-in bus with the fixed-step RK4 at 1 ms that these tests were
+/// written for (its file's default is DOP853): step counts and the
+/// method's enumeration value are then exact.
 fn bus() -> Model {
-    shortened(&model_file("bus_4vscmg.toml"), 1.0)
+    with_rk4(&shortened(&model_file("bus_4vscmg.toml"), 1.0))
 }
 
 fn instantiate(api: &Api, env: &Env, guid: &str, uri: &str) -> fmi2Component {

@@ -13,12 +13,14 @@ use std::ptr::{null, null_mut};
 /// End time of the runs (debug builds are slow).
 const T_END: f64 = 1.0;
 
+/// The built-in bus with RK4 at 1 ms, as these tests were written (its
+/// file's default, DOP853, is covered by the every-model test above).
 fn bus() -> Model {
     let p = models()
         .into_iter()
         .find(|p| p.ends_with("bus_4vscmg.toml"))
         .unwrap();
-    shortened(&p, T_END)
+    with_rk4(&shortened(&p, T_END))
 }
 
 #[test]
@@ -378,8 +380,9 @@ fn flexible_body_parameters_regenerate_the_modes_and_match_the_cli() {
     let values = [3000.0, 0.02, 0.01];
     let vrs: Vec<u32> = names.iter().map(|n| vr_of(&model, n)).collect();
     let edited = with_parameters(&model, &names, &values);
-    let (_, expected) = parse_csv(&run(edited, &RunOptions::default()).unwrap());
-    let (_, unedited) = parse_csv(&run(model.clone(), &RunOptions::default()).unwrap());
+    // The file's DOP853: the CLI's rows with every row ending a step.
+    let (_, expected) = parse_csv(&cli_csv_as_fmu_steps(&edited));
+    let (_, unedited) = parse_csv(&cli_csv_as_fmu_steps(&model));
     assert_ne!(bits(&expected), bits(&unedited));
     unsafe {
         assert_eq!((api.SetupExperiment)(inst.c, 0, 0.0, 0.0, 0, 0.0), fmi2OK);

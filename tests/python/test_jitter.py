@@ -28,7 +28,8 @@ def test_variant_adds_the_imbalance_to_the_device_only():
     text = MODEL.read_text()
     imb = {"model": "simple", "U_s": 1e-3, "U_d": 2e-5, "wheel_mass": 4.0}
     v = jitter.tomllib.loads(jitter.variant(text, "cmg1", 12.5, imb, True, 0.02, formulation="global"))
-    assert v["solver"]["formulation"] == "global" and v["solver"]["method"] == "rk4"
+    own = jitter.tomllib.loads(text)["solver"]
+    assert v["solver"]["formulation"] == "global" and v["solver"]["method"] == own["method"]
     d = {x["name"]: x for x in v["vscmg"]}
     assert d["cmg1"]["Omega0"] == 12.5
     assert d["cmg1"]["imbalance"] == {"model": "simple", "U_s": 1e-3, "U_d": 2e-5}

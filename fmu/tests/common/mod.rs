@@ -454,6 +454,16 @@ pub fn shortened(path: &Path, t_end_max: f64) -> Model {
     Model::from_spec(&spec).unwrap()
 }
 
+/// `model` with the fixed-step RK4 at 1 ms, for the tests written for
+/// the example models' former default (exact step counts).
+#[allow(dead_code)]
+pub fn with_rk4(model: &Model) -> Model {
+    let mut spec = model.spec.clone();
+    spec.solver.method = gyroflex::model::schema::Method::Rk4;
+    spec.solver.step = 1e-3;
+    Model::from_spec(&spec).unwrap()
+}
+
 /// The CLI's CSV of `model` that an FMU run with `output_interval = dt_out`
 /// reproduces bit for bit: the CLI's own rows for a fixed-step method
 /// (its path is the FMU's), and the rows of `run_stepped` (every row ending
