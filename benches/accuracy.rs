@@ -416,31 +416,48 @@ fn print_spin_up_cost(case: &Case, points: &[Point]) {
 /// matrix 39, `q ⊗ [0, ω]/2` 24. (The general path's count was 3,489,
 /// docs/solvers.md §7.) Returns the total and the parts.
 fn bus_flops(nd: usize) -> (usize, Vec<(&'static str, usize)>) {
-    // The rigid cluster's derivative (docs/derivation.md §15), which the
-    // bus takes: a free hinge with identity frames, decoupled (15.8).
-    // Eq. (15.1)–(15.2): C(q) 39; v_B = Cᵀ v_O + ω × e 27; a_C^b 30.
-    let body = 39 + 27 + 30;
-    // Eq. (15.3)–(15.4) per device: sin_cos 2, axes 18, h 36, the
-    // acceleration α^b + γ̇ ω × ĝ 15, ŝ·acc 5, ḣ^b 46 and its sum 3, 𝒬_γ,
-    // 𝒬_Ω 6, the eliminated channels' torque 14, I_red += κ ŝŝᵀ 21, the
-    // back substitution (15.6) 18.
-    let devices = nd * (2 + 18 + 36 + 15 + 5 + 46 + 3 + 6 + 14 + 21 + 18);
-    // Eq. (15.5): f_C 21; τ_red (I_C α^b, ω × I_C ω, sums) 51; the origin
-    // loads' power (15.7) 11.
-    let forces = 21 + 51 + 11;
-    // Eq. (15.8): 3 × 3 Cholesky and solve 32, c × F_O 12, a and C a 33.
-    let solve = 32 + 12 + 33;
-    // Eq. (7.3): quaternion rate 24, motor power 4 per device, drive
-    // power 2 per hinge speed.
-    let state = 24 + 4 * nd + 2 * 6;
+    // The rigid cluster's derivative (docs/derivation.md §15) as the bus
+    // takes it: a free hinge with identity frames, decoupled (15.8), no
+    // gravity, the origin load input zero (its terms skipped), every
+    // channel torque-driven. Counted from `dynamics/cluster.rs` as
+    // executed (a negation counts as one operation).
+    // Eq. (15.1)–(15.2): C(q) 39; a_C^b = ω × (ω × r) 18.
+    let body = 39 + 18;
+    // Eq. (15.3)–(15.4) per device: sin_cos 2, axes 18, h 36, γ̇ ω × ĝ 12
+    // (α^b = 0, so ĝ·(α^b + γ̇ ω × ĝ) = 0 is not formed), ŝ·acc 5, ḣ^b 34
+    // and its sum 3, 𝒬_γ, 𝒬_Ω 8, the eliminated channels' torque 16,
+    // I_red += κ ŝŝᵀ (lower triangle) 15, the back substitution (15.6) 18.
+    let devices = nd * (2 + 18 + 36 + 12 + 5 + 34 + 3 + 8 + 16 + 15 + 18);
+    // Eq. (15.5): τ_red (ω × I_C ω, the sums) 33; f_C = −m a_C 6.
+    let forces = 33 + 6;
+    // Eq. (15.8): c × F_O and τ_red − c × F_O 12, the 3 × 3 Cholesky and
+    // solve 32, a = (f_C + F_O)/m − α × r and C a 33.
+    let solve = 12 + 32 + 33;
+    // Eq. (7.3), packed by `cluster::pack`: the quaternion rate
+    // ½ q ⊗ [0, ω] 25, the motor power 4 per device (the free hinge has no
+    // drive power).
+    let state = 25 + 4 * nd;
     let parts = vec![
         ("kinematics, body (15.1)-(15.2)", body),
         ("devices (15.3)-(15.4), (15.6)", devices),
-        ("forces and loads (15.5), (15.7)", forces),
+        ("forces (15.5)", forces),
         ("decoupled solve (15.8)", solve),
         ("state derivative (7.3)", state),
     ];
     (parts.iter().map(|p| p.1).sum(), parts)
+}
+
+/// The CPU's clock from `/proc/cpuinfo` (`cpu MHz` of the first core), if
+/// it is there.
+fn cpu_mhz() -> Option<f64> {
+    let info = std::fs::read_to_string("/proc/cpuinfo").ok()?;
+    info.lines()
+        .find(|l| l.starts_with("cpu MHz"))?
+        .split(':')
+        .nth(1)?
+        .trim()
+        .parse()
+        .ok()
 }
 
 /// The bus's derivative: its operation count ([`bus_flops`]), its time
@@ -465,11 +482,25 @@ fn bus_derivative_rate() {
         println!("| {name} | {f} |");
     }
     println!("| total | {total} |");
+    let per_ns = total as f64 / (t * 1e9);
     println!(
-        "\n{:.3} µs per derivative (global formulation, median of 15 batches): {:.2} Gflop/s",
+        "\n{:.3} µs per derivative (the cluster's, median of 15 batches): {per_ns:.2} operations per ns",
         t * 1e6,
-        total as f64 / t * 1e-9
     );
+    // Scalar peak: a Zen 2 core (this machine's EPYC) issues at most 4
+    // scalar double operations per cycle (2 multiply/FMA and 2 add pipes);
+    // straight-line dependent code reaches far less (the latencies).
+    match cpu_mhz() {
+        Some(mhz) => {
+            let per_cycle = per_ns / (mhz * 1e-3);
+            println!(
+                "at the {mhz:.0} MHz of /proc/cpuinfo: {per_cycle:.2} operations per cycle, \
+                 {:.0} % of the scalar peak of 4 per cycle",
+                per_cycle / 4.0 * 100.0
+            );
+        }
+        None => println!("(no `cpu MHz` in /proc/cpuinfo: the rate per cycle is not known)"),
+    }
 }
 
 /// The goal: process CPU of `gyroflex simulate` on the torqued bus at the

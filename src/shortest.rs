@@ -23,7 +23,23 @@
 /// path, as do non-finite ones and those from 2^53 up.
 pub fn push_f64(out: &mut String, v: f64) {
     use std::fmt::Write as _;
-    if !v.is_finite() || v.abs() >= 9007199254740992.0 {
+    // The common case, 1e-4 ≤ |v| < 2^53 without a possible tie: zmij
+    // writes these positionally (its fixed layout spans 1e-5 ≤ |v| <
+    // 1e16), as `format!` does, but for the `.0` of an integer, so its
+    // text is appended as it is. A tie needs `point − q ≤ 18` ([`may_tie`])
+    // with `point ≥ −3` here: impossible for `q < −21` (most values, whose
+    // mantissa has bits down to 2^-50 and beyond) and for `q ≥ 0`.
+    let a = v.abs();
+    if (1e-4..9007199254740992.0).contains(&a) {
+        let q = binary_exponent(v);
+        if !(-21..0).contains(&q) {
+            let mut buf = zmij::Buffer::new();
+            let s = buf.format_finite(v);
+            out.push_str(s.strip_suffix(".0").unwrap_or(s));
+            return;
+        }
+    }
+    if !v.is_finite() || a >= 9007199254740992.0 {
         let _ = write!(out, "{v}");
         return;
     }
@@ -113,6 +129,13 @@ pub fn push_f64(out: &mut String, v: f64) {
 /// divisible by 10 over a power of ten, with `point − q` digits. An
 /// integer (`q ≥ 0`, below 2^53) prints exactly, without a tie.
 fn may_tie(v: f64, point: i32) -> bool {
+    let q = binary_exponent(v);
+    q < 0 && point - q <= 18
+}
+
+/// `q` of `v = c 2^q` with `c` odd (`v` nonzero and finite).
+#[inline]
+fn binary_exponent(v: f64) -> i32 {
     let bits = v.to_bits();
     let exp = ((bits >> 52) & 0x7ff) as i32;
     let frac = bits & 0x000f_ffff_ffff_ffff;
@@ -121,8 +144,7 @@ fn may_tie(v: f64, point: i32) -> bool {
     } else {
         (frac | 1 << 52, exp - 1075)
     };
-    let q = e2 + m.trailing_zeros() as i32;
-    q < 0 && point - q <= 18
+    e2 + m.trailing_zeros() as i32
 }
 
 fn parse_exponent(s: &[u8]) -> i32 {
@@ -210,6 +232,21 @@ mod tests {
             let m = f64::from_bits(0x3ff0_0000_0000_0000 | (x & 0x000f_ffff_ffff_ffff));
             let v = m * 2f64.powi(9 - e as i32);
             let bits = 1 + (i % 52) as i32;
+            let few = (v * 2f64.powi(bits)).round() / 2f64.powi(bits);
+            cases.push(if i % 2 == 0 { v } else { -v });
+            cases.push(few);
+        }
+        // The fast path's whole range, 1e-4 ≤ |v| < 2^53: random mantissas
+        // of every binary exponent from 2^52 down to 2^-15, and the same
+        // with few fraction bits (the integers and the possible ties).
+        for i in 0..1_000_000u64 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let e = (x >> 53) % 68;
+            let m = f64::from_bits(0x3ff0_0000_0000_0000 | (x & 0x000f_ffff_ffff_ffff));
+            let v = m * 2f64.powi(52 - e as i32);
+            let bits = (i % 60) as i32 - 4;
             let few = (v * 2f64.powi(bits)).round() / 2f64.powi(bits);
             cases.push(if i % 2 == 0 { v } else { -v });
             cases.push(few);

@@ -343,6 +343,58 @@ fn cluster_agrees_with_the_general_path_for_every_hinge_and_drive_mode() {
     }
 }
 
+/// The AVX build of the cluster's derivative (taken when the CPU has AVX)
+/// gives the same bits as the baseline build — the same operations in the
+/// same order, no fused multiply-add — for every hinge kind and pair of
+/// drive modes at 20 random states each; and with the origin load zero
+/// (its terms skipped, eq. (15.5), (15.7)) on every other state, the
+/// cluster still agrees with the general path within [`BOUND`]. Would
+/// fail: a contraction to FMA or a reordered sum in one build (differences
+/// of ~1e-16 relative instead of none); a skipped term that is not zero
+/// (≥ 1e-4 relative).
+#[test]
+fn avx_build_is_bit_identical_and_zero_loads_agree() {
+    let mut checked_avx = false;
+    for (name, joint) in JOINTS {
+        let base = build(&spec_from_str(&cluster_toml(joint)));
+        for k in 0..4u64 {
+            let m = with_channels(base.clone(), k as usize);
+            let l = StateLayout::of(&m);
+            let mut avx = Workspace::new(&m);
+            let mut plain = Workspace::new(&m);
+            let has_avx = avx.cluster.as_mut().unwrap().use_avx(true);
+            assert!(!plain.cluster.as_mut().unwrap().use_avx(false));
+            checked_avx |= has_avx;
+            let mut gen = Workspace::general(&m);
+            let mut rng = Rng::new(99 + k);
+            let mut dx = [vec![0.0; l.len()], vec![0.0; l.len()], vec![0.0; l.len()]];
+            for n in 0..20 {
+                let mut x = random_state(&m, &mut rng, 500.0);
+                for (i, d) in m.devices.iter().enumerate() {
+                    if d.gimbal == Channel::Locked {
+                        x[l.gamma_dot().start + i] = 0.0;
+                    }
+                }
+                let mut inp = random_inputs(&m, &mut rng);
+                if n % 2 == 0 {
+                    inp.f_ext[0] = Vector3::zeros();
+                    inp.t_ext[0] = Vector3::zeros();
+                }
+                let t = 10.0 * rng.uniform();
+                for (w, d) in [&mut avx, &mut plain, &mut gen].into_iter().zip(&mut dx) {
+                    w.set_time(t);
+                    derivative(w, &m, &inp, &x, d).unwrap();
+                }
+                let bits = |v: &[f64]| v.iter().map(|a| a.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&dx[0]), bits(&dx[1]), "{name}, modes {k}, state {n}");
+                let r = rel_diff(&dx[1][l.nq..], &dx[2][l.nq..]);
+                assert!(r < BOUND, "{name}, modes {k}, state {n}: {r:e}");
+            }
+        }
+    }
+    println!("AVX build checked: {checked_avx}");
+}
+
 /// The models the cluster must not take go to the general path: several
 /// bodies, flexible bodies, devices on nodes, imbalanced wheels, a
 /// prescribed hinge coordinate. And the bus takes it.

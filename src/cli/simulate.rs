@@ -256,9 +256,7 @@ impl RowWriter<'_, '_> {
         }
         let o = sim.evaluate()?;
         self.vals[0] = o.state().t;
-        for (k, &var) in self.outputs.iter().enumerate() {
-            self.vals[k + 1] = o.read(var);
-        }
+        o.read_into(&self.outputs, &mut self.vals[1..]);
         self.line.clear();
         write_row(&mut self.line, &self.vals);
         self.written += 1;

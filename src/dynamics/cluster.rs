@@ -13,12 +13,13 @@
 //! takes this path for every model it accepts ([`RigidCluster::try_new`]),
 //! `tests/rigid_cluster.rs` checks the agreement to round-off.
 
+use super::vec3::{self, add, cross, dot, mul, mul_t, scale, sub, A3};
 use super::workspace::Workspace;
 use crate::hinge::{hinge_deflection, hinge_motion, HingeMotion, MAX_HINGE_SPEEDS};
 use crate::math::rotation::{quat_conj, quat_mul, quat_to_matrix, Quat};
 use crate::model::{Channel, JointKind, LoadFrame, LoadSite, Model};
 use crate::system::drive::{hinge_drive_force, servo};
-use crate::system::{check_finite, DeviceMotion, DynamicsError, Inputs, Motion, Solved};
+use crate::system::{DeviceMotion, DynamicsError, Inputs, Motion, Solved};
 use nalgebra::{Matrix3, Vector3};
 
 type V3 = Vector3<f64>;
@@ -27,37 +28,89 @@ const NH: usize = MAX_HINGE_SPEEDS;
 /// Constants of one device (body-frame axes, inertias, drive modes).
 #[derive(Debug, Clone)]
 struct Unit {
-    g: V3,
-    s0: V3,
-    t0: V3,
+    g: A3,
+    s0: A3,
+    t0: A3,
     j_s: f64,
     j_t: f64,
     j_g: f64,
     i_ws: f64,
     /// `κ = J_s − J_t − [wheel driven] I_Ws`, eq. (15.4).
     kappa: f64,
-    gimbal: Channel,
-    wheel: Channel,
+    /// 1 for a driven gimbal (wheel), 0 for a kinematic one: the factor of
+    /// its `𝒬` in `τ_red`, eq. (15.5) (the drive modes resolved at build
+    /// time, no `match` per evaluation).
+    g_drv: f64,
+    w_drv: f64,
     g_bw: f64,
     g_lim: f64,
     w_bw: f64,
     w_lim: f64,
 }
 
+/// The devices by drive mode of each channel (resolved at build time).
+#[derive(Debug, Clone, Default)]
+struct Modes {
+    g_torque: Vec<usize>,
+    g_servo: Vec<usize>,
+    /// Prescribed and locked gimbals (`γ̈ = 0`).
+    g_kinematic: Vec<usize>,
+    w_torque: Vec<usize>,
+    w_servo: Vec<usize>,
+    w_prescribed: Vec<usize>,
+    w_locked: Vec<usize>,
+}
+
+impl Modes {
+    fn of(model: &Model) -> Modes {
+        let mut m = Modes::default();
+        for (i, d) in model.devices.iter().enumerate() {
+            match d.gimbal {
+                Channel::Torque => m.g_torque.push(i),
+                Channel::Servo => m.g_servo.push(i),
+                Channel::Prescribed | Channel::Locked => m.g_kinematic.push(i),
+            }
+            match d.wheel {
+                Channel::Torque => m.w_torque.push(i),
+                Channel::Servo => m.w_servo.push(i),
+                Channel::Prescribed => m.w_prescribed.push(i),
+                Channel::Locked => m.w_locked.push(i),
+            }
+        }
+        m
+    }
+}
+
 /// Per device, between the forward pass and the back substitution.
 #[derive(Debug, Clone, Copy, Default)]
 struct UnitScratch {
-    s: V3,
+    s: A3,
     /// `𝒬_γ`, `𝒬_Ω` of (6.3) without the motor torque.
     q_g: f64,
     q_s: f64,
+    /// The applied motor torques of the driven channels (0 for a kinematic
+    /// one; `I_Ws Ω̇_cmd` for a prescribed wheel), eq. (15.5).
+    e_g: f64,
+    e_s: f64,
 }
 
 /// The rigid cluster's constants and scratch (allocated once).
 #[derive(Debug, Clone)]
 pub struct RigidCluster {
     units: Vec<Unit>,
+    modes: Modes,
     scratch: Vec<UnitScratch>,
+    /// `I_C` (B components, rows), `c = r_CB_B` and `r` as arrays; the
+    /// frames `C_B_F`, `C_P_Fm` (rows) for the free hinge, eq. (15.8).
+    ic_a: [A3; 3],
+    c_a: A3,
+    r_a: A3,
+    c_b_f: [A3; 3],
+    c_p_fm: [A3; 3],
+    /// Gravity is zero (its term of `f_C`, eq. (15.5), is skipped).
+    no_gravity: bool,
+    /// Evaluate with the AVX build of the derivative (the CPU has AVX).
+    avx: bool,
     /// `I_0 = I_C + Σ_i [J_t,i 1 + ([γ_i kinematic] J_g,i − J_t,i) ĝĝᵀ]`,
     /// B components, eq. (15.4).
     i0: Matrix3<f64>,
@@ -93,7 +146,27 @@ struct BodyState {
     v: [V3; NH],
 }
 
+/// Whether this CPU runs the AVX build of the derivative.
+fn avx_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 impl RigidCluster {
+    /// Chooses the AVX build of the derivative (when the CPU has AVX) or
+    /// the baseline one; both give bit-identical results. Returns whether
+    /// the AVX build is in use.
+    pub fn use_avx(&mut self, on: bool) -> bool {
+        self.avx = on && avx_available();
+        self.avx
+    }
+
     /// The cluster of `model` when it is one: a single rigid body on a
     /// hinge to the ground with no prescribed hinge coordinate, every device
     /// on the body (rigid point) and without an imbalance table. `None`
@@ -128,16 +201,16 @@ impl RigidCluster {
                 i0 += Matrix3::identity() * d.j_t + gg * (jg_k - d.j_t);
                 let iw_free = if d.wheel.is_kinematic() { 0.0 } else { d.i_ws };
                 Unit {
-                    g: d.g_B,
-                    s0: d.s0_B,
-                    t0: d.t0_B,
+                    g: vec3::of(&d.g_B),
+                    s0: vec3::of(&d.s0_B),
+                    t0: vec3::of(&d.t0_B),
                     j_s: d.j_s,
                     j_t: d.j_t,
                     j_g: d.j_g,
                     i_ws: d.i_ws,
                     kappa: d.j_s - d.j_t - iw_free,
-                    gimbal: d.gimbal,
-                    wheel: d.wheel,
+                    g_drv: if d.gimbal.is_kinematic() { 0.0 } else { 1.0 },
+                    w_drv: if d.wheel.is_kinematic() { 0.0 } else { 1.0 },
                     g_bw: d.servo.gimbal_bandwidth,
                     g_lim: d.servo.gimbal_torque_limit,
                     w_bw: d.servo.wheel_bandwidth,
@@ -159,6 +232,14 @@ impl RigidCluster {
         Some(RigidCluster {
             scratch: vec![UnitScratch::default(); units.len()],
             units,
+            modes: Modes::of(model),
+            ic_a: vec3::rows(&body.I_C_B),
+            c_a: vec3::of(&body.r_CB_B),
+            r_a: vec3::of(&(e + body.r_CB_B)),
+            c_b_f: vec3::rows(&jt.C_B_F),
+            c_p_fm: vec3::rows(&jt.C_P_Fm),
+            no_gravity: model.gravity == V3::zeros(),
+            avx: avx_available(),
             i0,
             e,
             r: e + body.r_CB_B,
@@ -215,38 +296,6 @@ impl RigidCluster {
     }
 }
 
-impl RigidCluster {
-    /// [`RigidCluster::body_state`] of a free hinge, `u = [v_O (F_{j-}) | ω
-    /// (F_j)]`, without the partial velocities (eq. (15.8) needs none).
-    fn free_state(&self, model: &Model, q: &[f64], u: &[f64]) -> BodyState {
-        let jt = &model.bodies[0].joint;
-        let q_fm_f = [q[3], q[4], q[5], q[6]];
-        let q_n_f = if self.fm_identity {
-            q_fm_f
-        } else {
-            quat_mul(&jt.q_P_Fm, &q_fm_f)
-        };
-        let q_n_b = if self.f_identity {
-            q_n_f
-        } else {
-            quat_mul(&q_n_f, &quat_conj(&jt.q_B_F))
-        };
-        let c_nb = quat_to_matrix(&q_n_b);
-        let (ut, ur) = (V3::new(u[0], u[1], u[2]), V3::new(u[3], u[4], u[5]));
-        let omega = if self.f_identity { ur } else { jt.C_B_F * ur };
-        let v_o = if self.fm_identity { ut } else { jt.C_P_Fm * ut };
-        let vel = c_nb.transpose() * v_o + omega.cross(&self.e);
-        BodyState {
-            q_n_b,
-            c_nb,
-            omega,
-            vel,
-            w: [V3::zeros(); NH],
-            v: [V3::zeros(); NH],
-        }
-    }
-}
-
 /// In-place Cholesky `A = L Lᵀ` of the leading `n × n` of `a` (lower
 /// triangle, row-major), then the solve of `L Lᵀ y = b` in `b`.
 fn cholesky_solve(a: &mut [[f64; NH]; NH], b: &mut [f64; NH], n: usize) -> Solved {
@@ -286,203 +335,548 @@ fn cholesky_solve(a: &mut [[f64; NH]; NH], b: &mut [f64; NH], n: usize) -> Solve
     Ok(())
 }
 
-/// The accelerations of the cluster at `x` (eq. (15.1)–(15.7)): writes
+/// The accelerations of the cluster at `x` (eq. (15.1)–(15.8)): writes
 /// `ws.zdot`, the devices' motor torques, the hinge drives' forces and the
 /// external power, as `forward::accelerations` does.
 pub fn accelerations(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inputs) -> Solved {
-    check_finite(x)?;
+    #[cfg(target_arch = "x86_64")]
+    if ws.cluster.as_ref().is_some_and(|c| c.avx) {
+        // SAFETY: `avx` is set only when the CPU has AVX (detected in
+        // `try_new`, and by `use_avx`).
+        return unsafe { accelerations_avx(model, ws, x, inputs) };
+    }
+    accelerations_any(model, ws, x, inputs)
+}
+
+/// The state derivative `ẋ` at `x` (eq. (7.3)) from the cluster's
+/// accelerations, packed here (no per-entry dispatch through the
+/// formulation): the same values as `system::derivative` packs.
+pub fn derivative(
+    model: &Model,
+    ws: &mut Workspace,
+    x: &[f64],
+    inputs: &Inputs,
+    dx: &mut [f64],
+) -> Solved {
+    #[cfg(target_arch = "x86_64")]
+    if ws.cluster.as_ref().is_some_and(|c| c.avx) {
+        // SAFETY: as in `accelerations`.
+        return unsafe { derivative_avx(model, ws, x, inputs, dx) };
+    }
+    derivative_any(model, ws, x, inputs, dx)
+}
+
+/// [`derivative`] compiled for AVX (as [`accelerations_avx`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn derivative_avx(
+    model: &Model,
+    ws: &mut Workspace,
+    x: &[f64],
+    inputs: &Inputs,
+    dx: &mut [f64],
+) -> Solved {
+    derivative_any(model, ws, x, inputs, dx)
+}
+
+#[inline(always)]
+fn derivative_any(
+    model: &Model,
+    ws: &mut Workspace,
+    x: &[f64],
+    inputs: &Inputs,
+    dx: &mut [f64],
+) -> Solved {
+    accelerations_any(model, ws, x, inputs)?;
+    pack(model, ws, x, dx);
+    Ok(())
+}
+
+/// `ẋ = [q̇ | u̇ | γ̇ | γ̈ | Ω̇ | Ẇ_motor | Ẇ_ext]` (no wheel angles: the
+/// cluster has no imbalance), eq. (7.3), with the motor power `Σ u_g γ̇ +
+/// u_s Ω` (8.4) and the hinge drives' `Σ τ_k u_k` (7.14) (zero, and not
+/// formed, for the free hinge without drives).
+#[inline(always)]
+fn pack(model: &Model, ws: &Workspace, x: &[f64], dx: &mut [f64]) {
+    let l = ws.layout;
+    let (nq, nu, nd) = (l.nq, l.nu, l.nd);
+    let body = &model.bodies[0];
+    let jt = &body.joint;
+    let q = &x[body.q_offset..body.q_offset + jt.nq];
+    let u = &x[nq..nq + nu];
+    let free = ws.cluster.as_ref().is_some_and(|c| c.free_body);
+    if jt.kind == JointKind::Free {
+        let qd = &mut dx[body.q_offset..body.q_offset + 7];
+        qd[..3].copy_from_slice(&u[..3]);
+        // q̇ = ½ q ⊗ [0, ω] (quat_derivative without its zero products).
+        let (a, w) = ([q[3], q[4], q[5], q[6]], [u[3], u[4], u[5]]);
+        qd[3] = 0.5 * (-(a[1] * w[0]) - a[2] * w[1] - a[3] * w[2]);
+        qd[4] = 0.5 * (a[0] * w[0] + a[2] * w[2] - a[3] * w[1]);
+        qd[5] = 0.5 * (a[0] * w[1] - a[1] * w[2] + a[3] * w[0]);
+        qd[6] = 0.5 * (a[0] * w[2] + a[1] * w[1] - a[2] * w[0]);
+    } else {
+        crate::hinge::coordinate_rates(jt, q, u, &mut dx[body.q_offset..body.q_offset + jt.nq]);
+    }
+    let z = &ws.zdot[..nu + 2 * nd];
+    let (_, rest) = dx.split_at_mut(nq);
+    let (du, rest) = rest.split_at_mut(nu);
+    let (dg, rest) = rest.split_at_mut(nd);
+    let (dgd, rest) = rest.split_at_mut(nd);
+    let (dom, rest) = rest.split_at_mut(nd);
+    du.copy_from_slice(&z[..nu]);
+    let xz = &x[nq + nu..nq + nu + 3 * nd];
+    let (xgd, xom) = (&xz[nd..2 * nd], &xz[2 * nd..]);
+    let devices = &ws.devices[..nd];
+    let mut power = 0.0;
+    for i in 0..nd {
+        dg[i] = xgd[i];
+        dgd[i] = z[nu + i];
+        dom[i] = z[nu + nd + i];
+        power += devices[i].u_g * xgd[i] + devices[i].u_s * xom[i];
+    }
+    if !free {
+        let hinge: f64 = ws.tau_drive.iter().zip(u).map(|(t, u)| t * u).sum();
+        power += hinge;
+    }
+    rest[0] = power;
+    rest[1] = ws.ext_power;
+}
+
+/// [`accelerations`] compiled for AVX: the same arithmetic in the same
+/// order (AVX adds the three-operand encodings of the same SSE2 operations
+/// — no fused multiply-add, which would round differently — so the
+/// results are bit-identical to [`accelerations_any`]'s, checked by
+/// `tests/rigid_cluster.rs`), about a third fewer instructions: no
+/// register copies for the two-operand forms.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn accelerations_avx(
+    model: &Model,
+    ws: &mut Workspace,
+    x: &[f64],
+    inputs: &Inputs,
+) -> Solved {
+    accelerations_any(model, ws, x, inputs)
+}
+
+#[inline(always)]
+fn accelerations_any(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inputs) -> Solved {
+    if !vec3::all_finite(x) {
+        return Err(DynamicsError::NonFinite);
+    }
     let l = ws.layout;
     let (nu, nd) = (l.nu, l.nd);
-    let Some(cl) = ws.cluster.as_deref_mut() else {
+    // Taken out of the workspace for the evaluation (a move of the box, no
+    // allocation) and put back.
+    let Some(mut cl) = ws.cluster.take() else {
         return Err(DynamicsError::NonFinite);
     };
     let body = &model.bodies[0];
     let jt = &body.joint;
     let q = &x[body.q_offset..body.q_offset + jt.nq];
     let u = &x[l.nq..l.nq + nu];
-    let mut hm = cl.hm;
-    let bs = if cl.free_body {
-        cl.free_state(model, q, u)
-    } else {
-        hinge_motion(jt, q, u, &mut hm);
-        cl.hm = hm;
-        cl.body_state(model, &hm, u)
-    };
-    let om = bs.omega;
-    // Bias accelerations, eq. (15.2): the hinge's `Ḣ_ω u` (universal only).
-    let al = if jt.kind == JointKind::Universal {
-        jt.C_B_F * hm.omega_bias_F
-    } else {
-        V3::zeros()
-    };
-    let a_c = al.cross(&cl.r) + om.cross(&om.cross(&cl.r));
-
-    // Devices, eq. (15.3); the reduced inertia and torque, eq. (15.4)–(15.5).
     let channels = (&x[l.gamma()], &x[l.gamma_dot()], &x[l.omega()]);
-    let (i_red, hdot_sum, t_elim) = device_terms(cl, &mut ws.devices, channels, (&al, &om), inputs);
+    let alpha = if cl.free_body {
+        free_accelerations(&mut cl, model, (q, u), channels, ws, inputs).inspect(|_| {
+            ws.tau_drive.fill(0.0);
+        })
+    } else {
+        hinge_accelerations(&mut cl, model, (q, u), channels, ws, inputs)
+    };
+    if let Ok(alpha) = &alpha {
+        // Back substitution and required torques, eq. (15.6).
+        back_substitute(&cl, &mut ws.devices, &mut ws.zdot, alpha, inputs, (nu, nd));
+    }
+    ws.cluster = Some(cl);
+    alpha.map(|_| ())
+}
+
+type Channels<'a> = (&'a [f64], &'a [f64], &'a [f64]);
+
+/// A free hinge without springs, dampers, actuators or drives: the body's
+/// angular acceleration `α` by the decoupled solve about the centre of
+/// mass, eq. (15.8), and the hinge's speed rates into `ws.zdot[..6]`;
+/// `u = [v_O (F_{j-}) | ω (F_j)]`, `q = [ρ | q_Fm_F]`.
+#[inline(always)]
+fn free_accelerations(
+    cl: &mut RigidCluster,
+    model: &Model,
+    (q, u): (&[f64], &[f64]),
+    channels: Channels,
+    ws: &mut Workspace,
+    inputs: &Inputs,
+) -> Result<A3, DynamicsError> {
+    let body = &model.bodies[0];
+    let jt = &body.joint;
+    let q_fm_f = [q[3], q[4], q[5], q[6]];
+    let q_n_f = if cl.fm_identity {
+        q_fm_f
+    } else {
+        quat_mul(&jt.q_P_Fm, &q_fm_f)
+    };
+    let q_n_b = if cl.f_identity {
+        q_n_f
+    } else {
+        quat_mul(&q_n_f, &quat_conj(&jt.q_B_F))
+    };
+    let c_nb = quat_rows(&q_n_b);
+    let ur = [u[3], u[4], u[5]];
+    let om = if cl.f_identity {
+        ur
+    } else {
+        mul(&cl.c_b_f, &ur)
+    };
+    // Eq. (15.2) without a bias (α^b = 0 for a free hinge).
+    let a_c = cross(&om, &cross(&om, &cl.r_a));
+    let (i_red, hdot_sum, t_elim) = device_terms(cl, channels, &om, None, inputs);
 
     // Loads at the origin and at points, B components, and their power,
     // eq. (15.5), (15.7).
-    let c_bn = bs.c_nb.transpose();
-    let (f_o, t_o, power) = body_loads(body, inputs, &c_bn, &bs.vel, &om);
-    ws.ext_power = power;
-    let ic = body.I_C_B;
-    let t_red = t_o - (ic * al + om.cross(&(ic * om)) + hdot_sum) - t_elim;
-    let f_c = (c_bn * model.gravity - a_c) * body.mass;
-
-    let rho_c = body.r_CB_B;
-    let alpha = if cl.free_body {
-        let (ut, ur, alpha) = free_body_solve(cl, body, &bs, i_red, t_red, (f_o, f_c))?;
-        ws.zdot[..3].copy_from_slice(ut.as_slice());
-        ws.zdot[3..6].copy_from_slice(ur.as_slice());
-        ws.tau_drive.fill(0.0);
-        alpha
+    // A zero origin load without point loads adds nothing (F_O = T_O = 0,
+    // no power): its terms are skipped.
+    let nonzero = |v: Option<&V3>| v.is_some_and(|v| *v != V3::zeros());
+    let loaded = !body.loads.is_empty()
+        || (body.external_load && (nonzero(inputs.f_ext.first()) || nonzero(inputs.t_ext.first())));
+    let (f_o, t_o) = if loaded {
+        let ut = V3::new(u[0], u[1], u[2]);
+        let v_o = if cl.fm_identity { ut } else { jt.C_P_Fm * ut };
+        let c_bn = vec3_matrix(&c_nb).transpose();
+        let omv = vec3::to_v(&om);
+        let vel = c_bn * v_o + omv.cross(&cl.e);
+        let (f_o, t_o, power) = body_loads(body, inputs, &c_bn, &vel, &omv);
+        ws.ext_power = power;
+        (vec3::of(&f_o), vec3::of(&t_o))
     } else {
-        // The reduced hinge-speed system, eq. (15.5), and its solve.
-        let mut mr = [[0.0; NH]; NH];
-        let mut rhs = [0.0; NH];
-        let mut vc = [V3::zeros(); NH];
-        let mut iw = [V3::zeros(); NH];
-        let mut defl = [0.0; NH];
-        if cl.springs {
-            hinge_deflection(jt, q, &mut defl);
-        }
-        for a in 0..nu {
-            let (wa, va) = (bs.w[a], bs.v[a]);
-            vc[a] = va + wa.cross(&rho_c);
-            iw[a] = i_red * wa;
-            for b in 0..=a {
-                mr[a][b] = body.mass * vc[a].dot(&vc[b]) + wa.dot(&iw[b]);
-            }
-            let drive = hinge_drive_force(jt, a, a, q, u, inputs);
-            ws.tau_drive[a] = drive;
-            rhs[a] = vc[a].dot(&f_c) + va.dot(&f_o) + wa.dot(&t_red)
-                - jt.stiffness[a] * defl[a]
-                - jt.damping[a] * u[a]
-                + drive;
-        }
-        cholesky_solve(&mut mr, &mut rhs, nu)?;
-        let mut alpha = V3::zeros();
-        for a in 0..nu {
-            ws.zdot[a] = rhs[a];
-            alpha += bs.w[a] * rhs[a];
-        }
-        alpha
+        ws.ext_power = 0.0;
+        ([0.0; 3], [0.0; 3])
     };
-    // Back substitution and required torques, eq. (15.6).
-    let units = (&cl.units[..], &cl.scratch[..]);
-    back_substitute(
-        units,
-        &mut ws.devices,
-        &mut ws.zdot,
-        &alpha,
-        inputs,
-        (nu, nd),
-    );
-    Ok(())
-}
-
-/// Every device's momentum rate and, for its driven channels, the motor
-/// torque (set in `devices`) and the eliminated channel's torque on the
-/// body, eq. (15.3); the reduced inertia `I_red = I₀ + Σ κ ŝŝᵀ` and the
-/// sums of (15.4)–(15.5): `(I_red, Σ ḣ, T_elim)`. The channels' states are
-/// `(γ, γ̇, Ω)`, the body's bias angular acceleration and rate `(α₀, ω)`.
-fn device_terms(
-    cl: &mut RigidCluster,
-    devices: &mut [super::workspace::DeviceKinematics],
-    (gam, gdot, omg): (&[f64], &[f64], &[f64]),
-    (al, om): (&V3, &V3),
-    inputs: &Inputs,
-) -> (Matrix3<f64>, V3, V3) {
-    let (al, om) = (*al, *om);
-    let mut i_red = cl.i0;
-    let mut hdot_sum = V3::zeros();
-    let mut t_elim = V3::zeros();
-    for (i, (d, sc)) in cl.units.iter().zip(cl.scratch.iter_mut()).enumerate() {
-        let (sg, cg) = gam[i].sin_cos();
-        let g = d.g;
-        let s = d.s0 * cg + d.t0 * sg;
-        let t = d.t0 * cg - d.s0 * sg;
-        let gd = gdot[i];
-        let h = s * (d.j_s * s.dot(&om) + d.i_ws * omg[i])
-            + t * (d.j_t * t.dot(&om))
-            + g * (d.j_g * (g.dot(&om) + gd));
-        let acc = al + om.cross(&g) * gd;
-        let s_acc = s.dot(&acc);
-        let hdot = s * (d.j_s * s_acc)
-            + t * (d.j_t * t.dot(&acc))
-            + g * (d.j_g * g.dot(&acc))
-            + (om + g * gd).cross(&h);
-        hdot_sum += hdot;
-        let q_g = -g.dot(&hdot);
-        let q_s = -d.i_ws * s_acc;
-        let ws_ = &mut devices[i];
-        match d.gimbal {
-            Channel::Torque => {
-                ws_.u_g = inputs.u_g_cmd[i];
-                t_elim += g * (q_g + ws_.u_g);
-            }
-            Channel::Servo => {
-                ws_.u_g = servo(d.j_g, d.g_bw, d.g_lim, inputs.gamma_dot_cmd[i], gd);
-                t_elim += g * (q_g + ws_.u_g);
-            }
-            Channel::Prescribed | Channel::Locked => {}
-        }
-        match d.wheel {
-            Channel::Torque => {
-                ws_.u_s = inputs.u_s_cmd[i];
-                t_elim += s * (q_s + ws_.u_s);
-            }
-            Channel::Servo => {
-                ws_.u_s = servo(d.i_ws, d.w_bw, d.w_lim, inputs.omega_cmd[i], omg[i]);
-                t_elim += s * (q_s + ws_.u_s);
-            }
-            Channel::Prescribed => t_elim += s * (d.i_ws * inputs.omega_dot_cmd[i]),
-            Channel::Locked => {}
-        }
-        // I_red += κ ŝŝᵀ, eq. (15.4).
-        let ks = s * d.kappa;
-        i_red += ks * s.transpose();
-        *sc = UnitScratch { s, q_g, q_s };
-    }
-    (i_red, hdot_sum, t_elim)
-}
-
-/// A free hinge without springs, dampers or drives, decoupled about the
-/// centre of mass, eq. (15.8): the body's angular acceleration `α` from the
-/// reduced inertia `i_red` and torque `t_red` (about the origin, moved to
-/// the centre of mass by `ρ_c × F_o`), and the hinge's translational and
-/// rotational speed rates `(u̇_t, u̇_r, α)` in its frames; `F_o` the
-/// applied force at the origin, `F_c` the weight and inertial force of the
-/// body (B components).
-fn free_body_solve(
-    cl: &RigidCluster,
-    body: &crate::model::Body,
-    bs: &BodyState,
-    i_red: Matrix3<f64>,
-    t_red: V3,
-    (f_o, f_c): (V3, V3),
-) -> Result<(V3, V3, V3), DynamicsError> {
-    let jt = &body.joint;
+    // τ_red and f_C of eq. (15.5) (α^b = 0).
+    let ic_om = mul(&cl.ic_a, &om);
+    let t_red = sub(&sub(&t_o, &add(&cross(&om, &ic_om), &hdot_sum)), &t_elim);
+    let f_c = if cl.no_gravity {
+        scale(&[-a_c[0], -a_c[1], -a_c[2]], body.mass)
+    } else {
+        let g = vec3::of(&model.gravity);
+        scale(&sub(&mul_t(&c_nb, &g), &a_c), body.mass)
+    };
     if body.mass.is_nan() || body.mass <= 0.0 {
         return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: 0 });
     }
-    let Some(ch) = i_red.cholesky() else {
-        return Err(DynamicsError::MassMatrixNotPositiveDefinite { pivot: 3 });
-    };
-    let alpha = ch.solve(&(t_red - body.r_CB_B.cross(&f_o)));
-    let lin = bs.c_nb * ((f_c + f_o) / body.mass - alpha.cross(&cl.r));
+    // Eq. (15.8).
+    let alpha = cholesky3_solve(&i_red, &sub(&t_red, &cross(&cl.c_a, &f_o)))
+        .ok_or(DynamicsError::MassMatrixNotPositiveDefinite { pivot: 3 })?;
+    let f = add(&f_c, &f_o);
+    let m = body.mass;
+    let a = sub(&[f[0] / m, f[1] / m, f[2] / m], &cross(&alpha, &cl.r_a));
+    let lin = mul(&c_nb, &a);
     let ut = if cl.fm_identity {
         lin
     } else {
-        jt.C_P_Fm.transpose() * lin
+        mul_t(&cl.c_p_fm, &lin)
     };
     let ur = if cl.f_identity {
         alpha
     } else {
-        jt.C_B_F.transpose() * alpha
+        mul_t(&cl.c_b_f, &alpha)
     };
-    Ok((ut, ur, alpha))
+    ws.zdot[..3].copy_from_slice(&ut);
+    ws.zdot[3..6].copy_from_slice(&ur);
+    Ok(alpha)
+}
+
+/// Any other hinge: the reduced hinge-speed system of eq. (15.5) solved by
+/// a Cholesky factorisation of at most 6 × 6, the hinge drives' forces in
+/// `ws.tau_drive`, the speed rates in `ws.zdot[..nu]`; returns `α`.
+fn hinge_accelerations(
+    cl: &mut RigidCluster,
+    model: &Model,
+    (q, u): (&[f64], &[f64]),
+    channels: Channels,
+    ws: &mut Workspace,
+    inputs: &Inputs,
+) -> Result<A3, DynamicsError> {
+    let nu = u.len();
+    let body = &model.bodies[0];
+    let jt = &body.joint;
+    let mut hm = cl.hm;
+    hinge_motion(jt, q, u, &mut hm);
+    cl.hm = hm;
+    let bs = cl.body_state(model, &hm, u);
+    let om = bs.omega;
+    // Bias accelerations, eq. (15.2): the hinge's `Ḣ_ω u` (universal only).
+    let al = if jt.kind == JointKind::Universal {
+        Some(jt.C_B_F * hm.omega_bias_F)
+    } else {
+        None
+    };
+    let al_v = al.unwrap_or_else(V3::zeros);
+    let a_c = al_v.cross(&cl.r) + om.cross(&om.cross(&cl.r));
+
+    // Devices, eq. (15.3); the reduced inertia and torque, eq. (15.4)–(15.5).
+    let al_a = al.map(|a| vec3::of(&a));
+    let (i_red, hdot_sum, t_elim) =
+        device_terms(cl, channels, &vec3::of(&om), al_a.as_ref(), inputs);
+    let i_red = lower_matrix(&i_red);
+    let (hdot_sum, t_elim) = (vec3::to_v(&hdot_sum), vec3::to_v(&t_elim));
+
+    let c_bn = bs.c_nb.transpose();
+    let (f_o, t_o, power) = body_loads(body, inputs, &c_bn, &bs.vel, &om);
+    ws.ext_power = power;
+    let ic = body.I_C_B;
+    let t_red = t_o - (ic * al_v + om.cross(&(ic * om)) + hdot_sum) - t_elim;
+    let f_c = (c_bn * model.gravity - a_c) * body.mass;
+    let rho_c = body.r_CB_B;
+    let mut mr = [[0.0; NH]; NH];
+    let mut rhs = [0.0; NH];
+    let mut vc = [V3::zeros(); NH];
+    let mut iw = [V3::zeros(); NH];
+    let mut defl = [0.0; NH];
+    if cl.springs {
+        hinge_deflection(jt, q, &mut defl);
+    }
+    for a in 0..nu {
+        let (wa, va) = (bs.w[a], bs.v[a]);
+        vc[a] = va + wa.cross(&rho_c);
+        iw[a] = i_red * wa;
+        for b in 0..=a {
+            mr[a][b] = body.mass * vc[a].dot(&vc[b]) + wa.dot(&iw[b]);
+        }
+        let drive = hinge_drive_force(jt, a, a, q, u, inputs);
+        ws.tau_drive[a] = drive;
+        rhs[a] = vc[a].dot(&f_c) + va.dot(&f_o) + wa.dot(&t_red)
+            - jt.stiffness[a] * defl[a]
+            - jt.damping[a] * u[a]
+            + drive;
+    }
+    cholesky_solve(&mut mr, &mut rhs, nu)?;
+    let mut alpha = V3::zeros();
+    for a in 0..nu {
+        ws.zdot[a] = rhs[a];
+        alpha += bs.w[a] * rhs[a];
+    }
+    Ok(vec3::of(&alpha))
+}
+
+/// The rows of the rotation matrix of a unit quaternion (as
+/// `quat_to_matrix`).
+#[inline(always)]
+fn quat_rows(q: &Quat) -> [A3; 3] {
+    let [w, x, y, z] = *q;
+    [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ]
+}
+
+fn vec3_matrix(m: &[A3; 3]) -> Matrix3<f64> {
+    Matrix3::new(
+        m[0][0], m[0][1], m[0][2], m[1][0], m[1][1], m[1][2], m[2][0], m[2][1], m[2][2],
+    )
+}
+
+/// The symmetric matrix of a lower triangle `[a00, a10, a11, a20, a21, a22]`.
+fn lower_matrix(a: &[f64; 6]) -> Matrix3<f64> {
+    Matrix3::new(a[0], a[1], a[3], a[1], a[2], a[4], a[3], a[4], a[5])
+}
+
+/// `A x = b` for the symmetric positive definite `A` of lower triangle
+/// `[a00, a10, a11, a20, a21, a22]` by its Cholesky factor `A = L Lᵀ`;
+/// `None` when a pivot is not positive.
+#[inline(always)]
+fn cholesky3_solve(a: &[f64; 6], b: &A3) -> Option<A3> {
+    let pos = |d: f64| d > 0.0;
+    if !pos(a[0]) {
+        return None;
+    }
+    let l00 = a[0].sqrt();
+    let l10 = a[1] / l00;
+    let l20 = a[3] / l00;
+    let d1 = a[2] - l10 * l10;
+    if !pos(d1) {
+        return None;
+    }
+    let l11 = d1.sqrt();
+    let l21 = (a[4] - l20 * l10) / l11;
+    let d2 = a[5] - l20 * l20 - l21 * l21;
+    if !pos(d2) {
+        return None;
+    }
+    let l22 = d2.sqrt();
+    let y0 = b[0] / l00;
+    let y1 = (b[1] - l10 * y0) / l11;
+    let y2 = (b[2] - l20 * y0 - l21 * y1) / l22;
+    let x2 = y2 / l22;
+    let x1 = (y1 - l21 * x2) / l11;
+    let x0 = (y0 - l10 * x1 - l20 * x2) / l00;
+    Some([x0, x1, x2])
+}
+
+/// Every device's momentum rate and, for its driven channels, the motor
+/// torque (in the scratch) and the eliminated channel's torque on the body,
+/// eq. (15.3); the reduced inertia `I_red = I₀ + Σ κ ŝŝᵀ` (lower triangle
+/// `[a00, a10, a11, a20, a21, a22]`) and the sums of (15.4)–(15.5):
+/// `(I_red, Σ ḣ, T_elim)`. The channels' states are `(γ, γ̇, Ω)`, the
+/// body's rate `ω` and bias angular acceleration `α₀` (`None`: zero).
+#[inline(always)]
+fn device_terms(
+    cl: &mut RigidCluster,
+    (gam, gdot, omg): Channels,
+    om: &A3,
+    al: Option<&A3>,
+    inputs: &Inputs,
+) -> ([f64; 6], A3, A3) {
+    let om = *om;
+    motor_torques(cl, gdot, omg, inputs);
+    let i0 = &cl.i0;
+    let mut i_red = [
+        i0[(0, 0)],
+        i0[(1, 0)],
+        i0[(1, 1)],
+        i0[(2, 0)],
+        i0[(2, 1)],
+        i0[(2, 2)],
+    ];
+    let mut hdot_sum = [0.0; 3];
+    let mut t_elim = [0.0; 3];
+    let n = cl.units.len();
+    let (gam, gdot, omg) = (&gam[..n], &gdot[..n], &omg[..n]);
+    for (i, (d, sc)) in cl.units.iter().zip(cl.scratch.iter_mut()).enumerate() {
+        let (sg, cg) = super::sincos::sin_cos(gam[i]);
+        let g = d.g;
+        let s = add(&scale(&d.s0, cg), &scale(&d.t0, sg));
+        let t = sub(&scale(&d.t0, cg), &scale(&d.s0, sg));
+        let gd = gdot[i];
+        let h = add(
+            &add(
+                &scale(&s, d.j_s * dot(&s, &om) + d.i_ws * omg[i]),
+                &scale(&t, d.j_t * dot(&t, &om)),
+            ),
+            &scale(&g, d.j_g * (dot(&g, &om) + gd)),
+        );
+        // α^b + γ̇ ω × ĝ; its ĝ component is ĝ·α^b (ĝ·(ω × ĝ) = 0).
+        let og = scale(&cross(&om, &g), gd);
+        let acc = match al {
+            Some(al) => add(al, &og),
+            None => og,
+        };
+        let s_acc = dot(&s, &acc);
+        let j_acc = add(&scale(&s, d.j_s * s_acc), &scale(&t, d.j_t * dot(&t, &acc)));
+        // J acc: the ĝ term only with a bias (without, it is zero).
+        let j_acc = match al {
+            Some(al) => add(&j_acc, &scale(&g, d.j_g * dot(&g, al))),
+            None => j_acc,
+        };
+        let hdot = add(&j_acc, &cross(&add(&om, &scale(&g, gd)), &h));
+        hdot_sum = add(&hdot_sum, &hdot);
+        let q_g = -dot(&g, &hdot);
+        let q_s = -d.i_ws * s_acc;
+        // T_elim of (15.5): the driven channels' 𝒬 + u, a prescribed
+        // wheel's I_Ws Ω̇_cmd (in e_s).
+        t_elim = add(&t_elim, &scale(&g, d.g_drv * q_g + sc.e_g));
+        t_elim = add(&t_elim, &scale(&s, d.w_drv * q_s + sc.e_s));
+        // I_red += κ ŝŝᵀ, eq. (15.4) (the lower triangle).
+        let ks = scale(&s, d.kappa);
+        i_red[0] += ks[0] * s[0];
+        i_red[1] += ks[1] * s[0];
+        i_red[2] += ks[1] * s[1];
+        i_red[3] += ks[2] * s[0];
+        i_red[4] += ks[2] * s[1];
+        i_red[5] += ks[2] * s[2];
+        sc.s = s;
+        sc.q_g = q_g;
+        sc.q_s = q_s;
+    }
+    (i_red, hdot_sum, t_elim)
+}
+
+/// The driven channels' motor torques (torque command or servo) and a
+/// prescribed wheel's `I_Ws Ω̇_cmd` into the scratch, 0 for the others,
+/// by the drive modes resolved at build time.
+#[inline(always)]
+fn motor_torques(cl: &mut RigidCluster, gdot: &[f64], omg: &[f64], inputs: &Inputs) {
+    let (m, units, sc) = (&cl.modes, &cl.units, &mut cl.scratch);
+    for &i in &m.g_torque {
+        sc[i].e_g = inputs.u_g_cmd[i];
+    }
+    for &i in &m.g_servo {
+        let d = &units[i];
+        sc[i].e_g = servo(d.j_g, d.g_bw, d.g_lim, inputs.gamma_dot_cmd[i], gdot[i]);
+    }
+    for &i in &m.g_kinematic {
+        sc[i].e_g = 0.0;
+    }
+    for &i in &m.w_torque {
+        sc[i].e_s = inputs.u_s_cmd[i];
+    }
+    for &i in &m.w_servo {
+        let d = &units[i];
+        sc[i].e_s = servo(d.i_ws, d.w_bw, d.w_lim, inputs.omega_cmd[i], omg[i]);
+    }
+    for &i in &m.w_prescribed {
+        sc[i].e_s = units[i].i_ws * inputs.omega_dot_cmd[i];
+    }
+    for &i in &m.w_locked {
+        sc[i].e_s = 0.0;
+    }
+}
+
+/// The channels' accelerations and the kinematic channels' required motor
+/// torques from the body's angular acceleration `alpha`, eq. (15.6): every
+/// channel as a driven one, then the kinematic ones (by the modes resolved
+/// at build time) overwritten.
+#[inline(always)]
+fn back_substitute(
+    cl: &RigidCluster,
+    devices: &mut [super::workspace::DeviceKinematics],
+    zdot: &mut [f64],
+    alpha: &A3,
+    inputs: &Inputs,
+    (nu, nd): (usize, usize),
+) {
+    let (units, scratch) = (&cl.units[..], &cl.scratch[..]);
+    let n = units.len();
+    let devices = &mut devices[..n];
+    let (zg, zw) = zdot[nu..nu + 2 * nd].split_at_mut(nd);
+    let (zg, zw) = (&mut zg[..n], &mut zw[..n]);
+    for (i, (d, sc)) in units.iter().zip(scratch).enumerate() {
+        let g_alpha = d.j_g * dot(&d.g, alpha);
+        let s_alpha = d.i_ws * dot(&sc.s, alpha);
+        zg[i] = (sc.q_g + sc.e_g - g_alpha) / d.j_g;
+        zw[i] = (sc.q_s + sc.e_s - s_alpha) / d.i_ws;
+        devices[i].u_g = sc.e_g;
+        devices[i].u_s = sc.e_s;
+    }
+    let m = &cl.modes;
+    for &i in &m.g_kinematic {
+        let (d, sc) = (&units[i], &scratch[i]);
+        zg[i] = 0.0;
+        devices[i].u_g = d.j_g * dot(&d.g, alpha) - sc.q_g;
+    }
+    for (list, prescribed) in [(&m.w_prescribed, true), (&m.w_locked, false)] {
+        for &i in list {
+            let (d, sc) = (&units[i], &scratch[i]);
+            let od = if prescribed {
+                inputs.omega_dot_cmd[i]
+            } else {
+                0.0
+            };
+            zw[i] = od;
+            devices[i].u_s = d.i_ws * dot(&sc.s, alpha) + d.i_ws * od - sc.q_s;
+        }
+    }
 }
 
 /// The loads on the body at its origin, B components (the origin load and
@@ -517,41 +911,6 @@ fn body_loads(
         power += f.dot(&(vel + om.cross(&p))) + t.dot(om);
     }
     (f_o, t_o, power)
-}
-
-/// The channels' accelerations and the kinematic channels' required motor
-/// torques from the body's angular acceleration `alpha`, eq. (15.6).
-fn back_substitute(
-    (units, scratch): (&[Unit], &[UnitScratch]),
-    devices: &mut [super::workspace::DeviceKinematics],
-    zdot: &mut [f64],
-    alpha: &V3,
-    inputs: &Inputs,
-    (nu, nd): (usize, usize),
-) {
-    for (i, (d, sc)) in units.iter().zip(scratch).enumerate() {
-        let ws_ = &mut devices[i];
-        let g_alpha = d.j_g * d.g.dot(alpha);
-        let s_alpha = d.i_ws * sc.s.dot(alpha);
-        if d.gimbal.is_kinematic() {
-            zdot[nu + i] = 0.0;
-            ws_.u_g = g_alpha - sc.q_g;
-        } else {
-            zdot[nu + i] = (sc.q_g + ws_.u_g - g_alpha) / d.j_g;
-        }
-        match d.wheel {
-            Channel::Prescribed | Channel::Locked => {
-                let od = if d.wheel == Channel::Prescribed {
-                    inputs.omega_dot_cmd[i]
-                } else {
-                    0.0
-                };
-                zdot[nu + nd + i] = od;
-                ws_.u_s = s_alpha + d.i_ws * od - sc.q_s;
-            }
-            _ => zdot[nu + nd + i] = (sc.q_s + ws_.u_s - s_alpha) / d.i_ws,
-        }
-    }
 }
 
 /// The motion of the body and the devices' frames at `x` (N components),

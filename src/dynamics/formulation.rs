@@ -24,6 +24,17 @@ impl Formulation for Workspace {
         &self.zdot
     }
 
+    fn state_derivative_direct(
+        &mut self,
+        model: &Model,
+        inputs: &Inputs,
+        x: &[f64],
+        dx: &mut [f64],
+    ) -> Option<Solved> {
+        self.cluster.as_ref()?;
+        Some(super::cluster::derivative(model, self, x, inputs, dx))
+    }
+
     fn motor_torques(&self, i: usize) -> MotorTorques {
         let d = &self.devices[i];
         MotorTorques {

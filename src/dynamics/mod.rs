@@ -11,6 +11,8 @@ pub mod imbalance;
 pub mod kinematics;
 pub mod matrices;
 pub mod point_loads;
+mod sincos;
+mod vec3;
 pub mod workspace;
 
 pub use forward::accelerations;

@@ -37,7 +37,8 @@ pub trait Pair: Clone + std::fmt::Debug {
     const DENSE_TERMS: usize;
 
     /// The error norm of an attempt (eq. (S5) for DOPRI5, (S5') for DOP853);
-    /// `e` and `e2` are scratch.
+    /// `dir` is `Σ b_j k_j` (the step's direction), `e` and `e2` are
+    /// scratch.
     #[allow(clippy::too_many_arguments)]
     fn error(
         w: &ErrorWeights,
@@ -46,6 +47,7 @@ pub trait Pair: Clone + std::fmt::Debug {
         y: &[f64],
         y_new: &[f64],
         k: &[Vec<f64>],
+        dir: &[f64],
         e: &mut [f64],
         e2: &mut [f64],
     ) -> f64;
@@ -285,6 +287,7 @@ impl<P: Pair> Adaptive<P> {
             &self.y,
             &self.y_new,
             &self.k,
+            &self.dir,
             &mut self.tmp,
             &mut self.e2,
         ))

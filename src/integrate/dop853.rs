@@ -242,7 +242,10 @@ impl Pair for Dop853Pair {
     const DENSE_TERMS: usize = 8;
 
     /// `err = |h| E5² / sqrt(E5² + 0.01 E3²)` with the weighted norms `E5`
-    /// of `Σ er_j k_j` and `E3` of `Σ (b − bhh)_j k_j`, eq. (S5').
+    /// of `Σ er_j k_j` and `E3` of `Σ (b − bhh)_j k_j`, eq. (S5'): one pass
+    /// over the components with the scales `sc_i` of (S4) computed once
+    /// (in `e2`) for both norms, and `Σ b_j k_j` the step's direction
+    /// `dir` (the same sums, term by term, as separate passes gave).
     fn error(
         w: &ErrorWeights,
         tol: &Tolerances,
@@ -250,18 +253,28 @@ impl Pair for Dop853Pair {
         y: &[f64],
         y_new: &[f64],
         k: &[Vec<f64>],
-        e: &mut [f64],
+        dir: &[f64],
+        _e: &mut [f64],
         e2: &mut [f64],
     ) -> f64 {
-        super::tableau::combination(ER, k, e);
-        let e5 = w.norm(tol.rtol, tol.atol, y, y_new, 1.0, e);
-        super::tableau::combination(B, k, e2);
-        for &(j, bh) in BHH {
-            for (ei, kj) in e2.iter_mut().zip(&k[j]) {
-                *ei -= bh * kj;
+        let n = y.len();
+        let sc = &mut e2[..n];
+        w.scales(tol.rtol, tol.atol, y, y_new, sc);
+        let kk: [&[f64]; 12] = std::array::from_fn(|j| &k[j][..n]);
+        let dir = &dir[..n];
+        let (mut e5, mut e3) = (0.0f64, 0.0f64);
+        for i in 0..n {
+            let mut a = 0.0;
+            for &(j, c) in ER {
+                a += c * kk[j][i];
             }
+            let mut b = dir[i];
+            for &(j, c) in BHH {
+                b -= c * kk[j][i];
+            }
+            e5 = e5.max(a.abs() / sc[i]);
+            e3 = e3.max(b.abs() / sc[i]);
         }
-        let e3 = w.norm(tol.rtol, tol.atol, y, y_new, 1.0, e2);
         let den = (e5 * e5 + 0.01 * e3 * e3).sqrt();
         if den == 0.0 {
             0.0

@@ -73,6 +73,7 @@ impl Pair for Dopri5Pair {
         y: &[f64],
         y_new: &[f64],
         k: &[Vec<f64>],
+        _dir: &[f64],
         e: &mut [f64],
         _e2: &mut [f64],
     ) -> f64 {

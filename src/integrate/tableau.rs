@@ -16,21 +16,69 @@ pub struct Tableau {
 
 /// `out = y + h Σ_(j, a) ∈ row a k_j`, eq. (S1).
 pub fn stage_point(y: &[f64], h: f64, row: Row, k: &[Vec<f64>], out: &mut [f64]) {
-    out.copy_from_slice(y);
-    for &(j, a) in row {
-        let ha = h * a;
-        for (o, kj) in out.iter_mut().zip(&k[j]) {
-            *o += ha * kj;
-        }
-    }
+    weighted_sum(Some(y), h, row, k, out);
 }
 
 /// `out = Σ_(j, w) ∈ row w k_j` (the increment direction of a step).
 pub fn combination(row: Row, k: &[Vec<f64>], out: &mut [f64]) {
-    out.iter_mut().for_each(|o| *o = 0.0);
-    for &(j, w) in row {
-        for (o, kj) in out.iter_mut().zip(&k[j]) {
-            *o += w * kj;
+    weighted_sum(None, 1.0, row, k, out);
+}
+
+/// `out_i = y_i + Σ_(j, a) ∈ row (scale a) k_j,i` (from 0 without `y`),
+/// the terms added in the row's order (so the sums are those of the
+/// term-by-term passes, bit for bit), in one pass over the components
+/// with the row's length a compile-time constant: each component is
+/// loaded, summed and stored once, not once per term.
+fn weighted_sum(y: Option<&[f64]>, scale: f64, row: Row, k: &[Vec<f64>], out: &mut [f64]) {
+    macro_rules! by_len {
+        ($($m:literal)*) => {
+            match row.len() {
+                $($m => {
+                    let c: [f64; $m] = std::array::from_fn(|t| scale * row[t].1);
+                    let ks: [&[f64]; $m] = std::array::from_fn(|t| &k[row[t].0][..]);
+                    fused::<$m>(y, &c, &ks, out)
+                })*
+                _ => {
+                    match y {
+                        Some(y) => out.copy_from_slice(y),
+                        None => out.iter_mut().for_each(|o| *o = 0.0),
+                    }
+                    for &(j, a) in row {
+                        let ca = scale * a;
+                        for (o, kj) in out.iter_mut().zip(&k[j]) {
+                            *o += ca * kj;
+                        }
+                    }
+                }
+            }
+        };
+    }
+    by_len!(0 1 2 3 4 5 6 7 8 9 10 11 12)
+}
+
+#[inline(always)]
+fn fused<const M: usize>(y: Option<&[f64]>, c: &[f64; M], ks: &[&[f64]; M], out: &mut [f64]) {
+    let n = out.len();
+    let ks: [&[f64]; M] = std::array::from_fn(|t| &ks[t][..n]);
+    match y {
+        Some(y) => {
+            let y = &y[..n];
+            for i in 0..n {
+                let mut o = y[i];
+                for t in 0..M {
+                    o += c[t] * ks[t][i];
+                }
+                out[i] = o;
+            }
+        }
+        None => {
+            for (i, o) in out.iter_mut().enumerate() {
+                let mut s = 0.0;
+                for t in 0..M {
+                    s += c[t] * ks[t][i];
+                }
+                *o = s;
+            }
         }
     }
 }

@@ -103,6 +103,27 @@ impl ErrorWeights {
         self.reference.is_empty()
     }
 
+    /// `sc_i` of eq. (S4) into `sc`, infinite for an uncontrolled
+    /// component (so that `|e_i| / sc_i` is 0 and drops out of the
+    /// largest, as [`ErrorWeights::norm`] skips it).
+    pub fn scales(&self, rtol: f64, atol: f64, y: &[f64], y_new: &[f64], sc: &mut [f64]) {
+        let n = sc.len();
+        let (r, f, y, y_new) = (
+            &self.reference[..n],
+            &self.size_factor[..n],
+            &y[..n],
+            &y_new[..n],
+        );
+        for i in 0..n {
+            sc[i] = if r[i] < 0.0 {
+                f64::INFINITY
+            } else {
+                let size = f[i] * y[i].abs().max(y_new[i].abs());
+                atol + rtol * size.max(r[i])
+            };
+        }
+    }
+
     /// `max_i |h e_i| / sc_i`, eq. (S5), with `sc_i` of eq. (S4).
     pub fn norm(&self, rtol: f64, atol: f64, y: &[f64], y_new: &[f64], h: f64, e: &[f64]) -> f64 {
         let mut worst: f64 = 0.0;

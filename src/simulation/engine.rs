@@ -112,6 +112,15 @@ impl Formulation for Engine {
     fn zdot(&self) -> &[f64] {
         dispatch!(self, w => w.zdot())
     }
+    fn state_derivative_direct(
+        &mut self,
+        model: &Model,
+        inputs: &Inputs,
+        x: &[f64],
+        dx: &mut [f64],
+    ) -> Option<Solved> {
+        dispatch!(self, w => w.state_derivative_direct(model, inputs, x, dx))
+    }
     fn motor_torques(&self, i: usize) -> MotorTorques {
         dispatch!(self, w => w.motor_torques(i))
     }

@@ -106,6 +106,35 @@ impl<'a> Outputs<'a> {
 }
 
 impl Outputs<'_> {
+    /// [`Outputs::read`] of every variable of `vars` into `out` (a row):
+    /// the same values, with each device's axes and momentum Jacobians
+    /// computed once for their six components, not once per component.
+    pub fn read_into(&self, vars: &[Var], out: &mut [f64]) {
+        type Pair = (Vector3<f64>, Vector3<f64>);
+        fn cached(c: &mut Option<(usize, Pair)>, d: usize, f: impl FnOnce() -> Pair) -> Pair {
+            match c {
+                Some((k, v)) if *k == d => *v,
+                _ => {
+                    let v = f();
+                    *c = Some((d, v));
+                    v
+                }
+            }
+        }
+        let (mut axes, mut jac) = (None, None);
+        for (o, &var) in out.iter_mut().zip(vars) {
+            *o = match var {
+                Var::SpinAxisNow(d, i) => cached(&mut axes, d, || self.device_axes_in_body(d)).0[i],
+                Var::TransverseAxisNow(d, i) => {
+                    cached(&mut axes, d, || self.device_axes_in_body(d)).1[i]
+                }
+                Var::DhDgamma(d, i) => cached(&mut jac, d, || self.momentum_jacobians(d)).0[i],
+                Var::DhDOmega(d, i) => cached(&mut jac, d, || self.momentum_jacobians(d)).1[i],
+                _ => self.read(var),
+            };
+        }
+    }
+
     /// Device `d`'s spin and transverse axes now, eq. (5.1), in the frame of
     /// the body carrying it (for a device on a node of a flexible body they
     /// include the node's elastic rotation).

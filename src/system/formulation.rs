@@ -65,6 +65,20 @@ pub trait Formulation {
     /// [`Formulation::accelerations`] call, and the motor torques, into `out`.
     fn motion(&self, model: &Model, x: &[f64], out: &mut Motion);
 
+    /// The whole state derivative of eq. (7.3) (what [`derivative`]
+    /// computes) when the formulation has a dedicated one — the rigid
+    /// cluster's, docs/derivation.md §15 — writing `dx`; `None` (the
+    /// default): [`derivative`] packs it from the accelerations.
+    fn state_derivative_direct(
+        &mut self,
+        _model: &Model,
+        _inputs: &Inputs,
+        _x: &[f64],
+        _dx: &mut [f64],
+    ) -> Option<Solved> {
+        None
+    }
+
     /// The power of the external loads (origin and point loads) at the
     /// state and inputs of the last [`Formulation::accelerations`] call,
     /// `Ẇ_ext` (docs/derivation.md (13.5)).
@@ -81,6 +95,9 @@ pub fn derivative<F: Formulation + ?Sized>(
     x: &[f64],
     dx: &mut [f64],
 ) -> Solved {
+    if let Some(r) = f.state_derivative_direct(model, inputs, x, dx) {
+        return r;
+    }
     f.accelerations(model, x, inputs)?;
     let f = &*f;
     state_derivative(

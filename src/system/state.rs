@@ -243,20 +243,35 @@ pub fn state_derivative(
             dx[qo..qo + f.n_modes].copy_from_slice(&x[uo..uo + f.n_modes]);
         }
     }
-    dx[l.u()].copy_from_slice(&zdot[..nu]);
+    // ẋ = [q̇ | u̇ | γ̇ | γ̈ | Ω̇ | θ̇ | Ẇ]: the slices once, then plain loops
+    // over them (no per-entry range arithmetic).
+    let (_, dz) = dx.split_at_mut(nq);
+    let (du, dz) = dz.split_at_mut(nu);
+    let (dg, dz) = dz.split_at_mut(nd);
+    let (dgd, dz) = dz.split_at_mut(nd);
+    let (dom, dz) = dz.split_at_mut(nd);
+    let xz = &x[nq + nu..];
+    let (xgd, xom) = (&xz[nd..2 * nd], &xz[2 * nd..3 * nd]);
+    let (zu, zz) = zdot[..nu + 2 * nd].split_at(nu);
+    let (zg, zw) = zz.split_at(nd);
+    for (d, z) in du.iter_mut().zip(zu) {
+        *d = *z;
+    }
     let mut power = 0.0;
     for i in 0..nd {
-        let gdot = x[l.gamma_dot().start + i];
-        let om = x[l.omega().start + i];
-        dx[l.gamma().start + i] = gdot;
-        dx[l.gamma_dot().start + i] = zdot[nu + i];
-        dx[l.omega().start + i] = zdot[nu + nd + i];
-        if let Some(im) = &model.devices[i].imbalance {
-            // θ̇ = Ω, eq. (14.1).
-            dx[l.theta().start + im.slot] = om;
-        }
+        dg[i] = xgd[i];
+        dgd[i] = zg[i];
+        dom[i] = zw[i];
         let (ug, us) = torques(i);
-        power += ug * gdot + us * om;
+        power += ug * xgd[i] + us * xom[i];
+    }
+    if l.ni > 0 {
+        for (d, om) in model.devices.iter().zip(xom) {
+            if let Some(im) = &d.imbalance {
+                // θ̇ = Ω, eq. (14.1).
+                dz[im.slot] = *om;
+            }
+        }
     }
     dx[l.w_motor()] = power;
 }
