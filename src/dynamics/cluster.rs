@@ -423,7 +423,12 @@ fn pack(model: &Model, ws: &Workspace, x: &[f64], dx: &mut [f64]) {
     let (dg, rest) = rest.split_at_mut(nd);
     let (dgd, rest) = rest.split_at_mut(nd);
     let (dom, rest) = rest.split_at_mut(nd);
-    du.copy_from_slice(&z[..nu]);
+    if free {
+        // Six speeds: a fixed-size copy (no call).
+        du[..6].copy_from_slice(&z[..6]);
+    } else {
+        du.copy_from_slice(&z[..nu]);
+    }
     let xz = &x[nq + nu..nq + nu + 3 * nd];
     let (xgd, xom) = (&xz[nd..2 * nd], &xz[2 * nd..]);
     let devices = &ws.devices[..nd];
@@ -477,9 +482,10 @@ fn accelerations_any(model: &Model, ws: &mut Workspace, x: &[f64], inputs: &Inpu
     let u = &x[l.nq..l.nq + nu];
     let channels = (&x[l.gamma()], &x[l.gamma_dot()], &x[l.omega()]);
     let alpha = if cl.free_body {
-        free_accelerations(&mut cl, model, (q, u), channels, ws, inputs).inspect(|_| {
-            ws.tau_drive.fill(0.0);
-        })
+        // No hinge drive force: `tau_drive` keeps the zeros of
+        // `Workspace::new` (the general path, through an impulse, writes
+        // the same zeros for a free hinge without drives or actuator).
+        free_accelerations(&mut cl, model, (q, u), channels, ws, inputs)
     } else {
         hinge_accelerations(&mut cl, model, (q, u), channels, ws, inputs)
     };

@@ -127,9 +127,10 @@ mod tests {
     /// gimbals reach 1 rad in 20 s; 100 rad is a gimbal spinning at 5 rad/s
     /// for 20 s), the multiples of π/4 (the branch points of the reduction
     /// and the quadrants) and their neighbours, and near the zeros of sin
-    /// and cos (the cancellation of the reduction). Bound: 1 ulp. A wrong
-    /// coefficient, quadrant or reduction part fails it by far (a wrong
-    /// last digit of `PIO2_1T` gives ~10^5 ulps near the zeros).
+    /// and cos (the cancellation of the reduction). Bound: 1 ulp (measured:
+    /// 1). Checked to fail: `S2` cut to 12 digits gives 7 ulp, `PIO2_2`
+    /// cut to 14 digits 2·10^11 ulp, the second reduction round skipped
+    /// 7·10^6 ulp, a wrong quadrant sign 10^16 ulp.
     #[test]
     fn within_one_ulp_of_libm() {
         let mut cases = vec![0.0, -0.0, 1e-300, -1e-300, 1e-8, 0.5, 1.0, 100.0];

@@ -285,16 +285,30 @@ impl Pair for Dop853Pair {
 
     /// `r0 = y, r1 = y_new − y, r2 = h k1 − r1, r3 = r1 − h k13 − r2,
     /// r(4+m) = h Σ d(m)_j k_j`, eq. (S2').
+    /// One pass over the components on slices cut to the state's length
+    /// (no per-entry bounds checks); each sum from −0, as `Iterator::sum`.
     fn dense_coefficients(h: f64, y: &[f64], y_new: &[f64], k: &[Vec<f64>], r: &mut [Vec<f64>]) {
-        for i in 0..y.len() {
+        let n = y.len();
+        let kk: [&[f64]; 16] = std::array::from_fn(|j| &k[j][..n]);
+        let y_new = &y_new[..n];
+        let [r0, r1, r2, r3, r4, r5, r6, r7] = r else {
+            panic!("DOP853 has eight dense-output terms");
+        };
+        let (r0, r1, r2, r3) = (&mut r0[..n], &mut r1[..n], &mut r2[..n], &mut r3[..n]);
+        let rd = [&mut r4[..n], &mut r5[..n], &mut r6[..n], &mut r7[..n]];
+        for i in 0..n {
             let dy = y_new[i] - y[i];
-            let bspl = h * k[0][i] - dy;
-            r[0][i] = y[i];
-            r[1][i] = dy;
-            r[2][i] = bspl;
-            r[3][i] = dy - h * k[12][i] - bspl;
+            let bspl = h * kk[0][i] - dy;
+            r0[i] = y[i];
+            r1[i] = dy;
+            r2[i] = bspl;
+            r3[i] = dy - h * kk[12][i] - bspl;
             for (m, row) in D.iter().enumerate() {
-                r[4 + m][i] = h * row.iter().map(|&(j, d)| d * k[j][i]).sum::<f64>();
+                let mut sum = -0.0;
+                for &(j, d) in *row {
+                    sum += d * kk[j][i];
+                }
+                rd[m][i] = h * sum;
             }
         }
     }
