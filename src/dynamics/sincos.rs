@@ -11,7 +11,8 @@
 // The coefficients keep fdlibm's digits.
 #![allow(clippy::excessive_precision)]
 
-const INVPIO2: f64 = 6.36619772367581382433e-01;
+/// 2/π (fdlibm's `invpio2`, 6.36619772367581382433e-01, the same double).
+const INVPIO2: f64 = core::f64::consts::FRAC_2_PI;
 const PIO2_1: f64 = 1.57079632673412561417e+00;
 const PIO2_1T: f64 = 6.07710050650619224932e-11;
 const PIO2_2: f64 = 6.07710050630396597660e-11;
@@ -72,7 +73,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         return (k_sin(x, None), k_cos(x, 0.0));
     }
     // 2^19 π/2: |n| < 2^19, `n · PIO2_1` exact (33 + 20 bits).
-    if !(ax < 823549.6654463343) {
+    if ax.is_nan() || ax >= 823549.6654463343 {
         return x.sin_cos();
     }
     // n = rint(x · 2/π) by the 1.5 · 2^52 shift (|x · 2/π| < 2^20).
