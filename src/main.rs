@@ -139,6 +139,11 @@ enum Command {
         /// The JSON file to write.
         #[arg(short, long)]
         output: PathBuf,
+        /// The layout of the geometric stiffness: gyroflex's 12 load cases
+        /// (`translation`, `linear`) or SID's `Ct1`, `Cr1`, `Oe1`
+        /// (docs/model-format.md "Geometric stiffness per unit load").
+        #[arg(long, value_parser = ["gyroflex", "sid"], default_value = "gyroflex")]
+        layout: String,
     },
     /// Plot time histories of a result CSV: stacked panels by quantity and
     /// unit, SVG or PNG.
@@ -287,8 +292,17 @@ fn run(cli: Cli) -> Result<(), String> {
             model,
             body,
             output,
+            layout,
         } => {
-            eprintln!("{}", invariants::run(&model, &body, &output)?);
+            let layout = if layout == "sid" {
+                gyroflex::model::schema::StiffnessLayout::Sid
+            } else {
+                gyroflex::model::schema::StiffnessLayout::Gyroflex
+            };
+            eprintln!(
+                "{}",
+                invariants::run_in(&model, &body, &output, layout)?
+            );
             Ok(())
         }
         Command::Plot {

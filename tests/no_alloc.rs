@@ -223,6 +223,7 @@ fn load_case_stiffening_does_not_allocate() {
     nodal.geometric_stiffness = Some(GeometricStiffnessSpec {
         translation: (0..3).map(|_| m1()).collect(),
         linear: (0..3).map(|_| (0..3).map(|_| m1()).collect()).collect(),
+        ..Default::default()
     });
     let tree = build(&s);
     for m in [sid, tree] {

@@ -233,6 +233,7 @@ fn nodal_load_case_stiffening_agrees_in_both_formulations() {
     nodal.geometric_stiffness = Some(GeometricStiffnessSpec {
         translation: (0..3).map(|_| sym()).collect(),
         linear: (0..3).map(|_| (0..3).map(|_| sym()).collect()).collect(),
+        ..Default::default()
     });
     let m = build(&s);
     assert!(m

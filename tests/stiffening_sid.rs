@@ -110,6 +110,7 @@ fn as_nodal(s: &ModelFile, i: usize) -> ModelFile {
         nodes,
         modes,
         geometric_stiffness: geometric_stiffness_spec(&fb),
+        ksigma: None,
     });
     f.beam = None;
     f.geometric_stiffening = None;

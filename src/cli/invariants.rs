@@ -2,6 +2,7 @@
 //! docs/derivation.md §11) of a beam or nodal body, as a JSON file that a
 //! model references with `flex.sid_file`.
 
+use crate::model::schema::StiffnessLayout;
 use crate::model::{load, sid};
 use std::path::Path;
 
@@ -9,8 +10,20 @@ use std::path::Path;
 /// `output`; returns a one-line report. The body's own data are used, without
 /// the VSCMG masses mounted on its nodes (the model that uses the file adds
 /// them again); with `include_mounted` its modes are those of the beam
-/// loaded by them (docs/beam.md (B.19)).
+/// loaded by them (docs/beam.md (B.19)). The geometric stiffness is
+/// written in gyroflex's layout.
 pub fn run(model_path: &Path, body: &str, output: &Path) -> Result<String, String> {
+    run_in(model_path, body, output, StiffnessLayout::Gyroflex)
+}
+
+/// [`run`] with the geometric stiffness in `layout` (SID's: `Ct1`, `Cr1`,
+/// `Oe1`, docs/derivation.md (10.31)–(10.32)).
+pub fn run_in(
+    model_path: &Path,
+    body: &str,
+    output: &Path,
+    layout: StiffnessLayout,
+) -> Result<String, String> {
     let file = model_path.display().to_string();
     // Data files referenced by the model are inlined by `read_file`.
     let spec = load::read_file(model_path).map_err(|e| e.to_string())?;
@@ -36,9 +49,9 @@ pub fn run(model_path: &Path, body: &str, output: &Path) -> Result<String, Strin
         .map_err(|e| e.in_file(&file).to_string())?
         .swap_remove(i)
         .expect("a flexible body has flexible data");
-    let data = sid::sid_spec(&fb);
+    let data = sid::sid_spec_in(&fb, layout);
     let value = serde_json::to_value(&data).expect("finite numbers serialise");
-    let text = layout(&value, 0);
+    let text = pretty(&value, 0);
     std::fs::write(output, text + "\n")
         .map_err(|e| format!("{}: cannot write: {e}", output.display()))?;
     let mut msg = format!(
@@ -49,7 +62,13 @@ pub fn run(model_path: &Path, body: &str, output: &Path) -> Result<String, Strin
         data.mass
     );
     if data.geometric_stiffness.is_some() {
-        msg.push_str("; with its geometric stiffness per unit load (12 load cases), so a body that uses them is stiffened as this one");
+        msg.push_str(match layout {
+            StiffnessLayout::Gyroflex => "; with its geometric stiffness per unit load (12 load cases), so a body that uses them is stiffened as this one",
+            StiffnessLayout::Sid => "; with its geometric stiffness per unit load in SID's layout (Ct1, Cr1, Oe1), so a body that uses them is stiffened as this one",
+        });
+    }
+    if data.ksigma.is_some() {
+        msg.push_str("; with its pre-stress (ksigma)");
     }
     Ok(msg)
 }
@@ -68,7 +87,7 @@ fn numeric_depth(v: &serde_json::Value) -> Option<usize> {
 }
 
 /// Field order of `SidSpec` and `SidNodeSpec` in the written file.
-const ORDER: [&str; 21] = [
+const ORDER: [&str; 28] = [
     "mass",
     "first_moment",
     "inertia",
@@ -81,8 +100,15 @@ const ORDER: [&str; 21] = [
     "modal_stiffness",
     "frequencies",
     "geometric_stiffness",
+    "layout",
     "translation",
     "linear",
+    "Ct1",
+    "Cr1",
+    "Oe1",
+    "ksigma",
+    "m0",
+    "m1",
     "foreshortening_axis",
     "nodes",
     "name",
@@ -94,7 +120,7 @@ const ORDER: [&str; 21] = [
 
 /// Pretty JSON with vectors and 3×3 matrices on one line each, so that a
 /// SID file reads like its tables (the numbers are serde_json's, exact).
-fn layout(v: &serde_json::Value, indent: usize) -> String {
+fn pretty(v: &serde_json::Value, indent: usize) -> String {
     let pad = "  ".repeat(indent + 1);
     let end = "  ".repeat(indent);
     match v {
@@ -109,20 +135,20 @@ fn layout(v: &serde_json::Value, indent: usize) -> String {
                     format!(
                         "{pad}{}: {}",
                         serde_json::Value::from(k.as_str()),
-                        layout(x, indent + 1)
+                        pretty(x, indent + 1)
                     )
                 })
                 .collect();
             format!("{{\n{}\n{end}}}", items.join(",\n"))
         }
         serde_json::Value::Array(a) if a.is_empty() || numeric_depth(v).is_some_and(|d| d <= 2) => {
-            let items: Vec<String> = a.iter().map(|x| layout(x, indent + 1)).collect();
+            let items: Vec<String> = a.iter().map(|x| pretty(x, indent + 1)).collect();
             format!("[{}]", items.join(", "))
         }
         serde_json::Value::Array(a) => {
             let items: Vec<String> = a
                 .iter()
-                .map(|x| format!("{pad}{}", layout(x, indent + 1)))
+                .map(|x| format!("{pad}{}", pretty(x, indent + 1)))
                 .collect();
             format!("[\n{}\n{end}]", items.join(",\n"))
         }

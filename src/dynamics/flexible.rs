@@ -158,7 +158,8 @@ pub fn add_flexible_terms(model: &Model, ws: &mut Workspace, x: &[f64], j: usize
     add_modal_springs(f, ws, x);
 }
 
-/// `−K η − D η̇` on the modal rows (eq. (10.8)).
+/// `−K η − D η̇` on the modal rows (eq. (10.8)), and a pre-stressed body's
+/// `−k_σ0` (eq. (10.36)).
 fn add_modal_springs(f: &FlexBody, ws: &mut Workspace, x: &[f64]) {
     let (nm, fu) = (f.n_modes, f.u_offset);
     let (eta, eta_d) = f.modal_state(x, ws.layout.nq);
@@ -169,6 +170,7 @@ fn add_modal_springs(f: &FlexBody, ws: &mut Workspace, x: &[f64]) {
         }
         ws.qz[fu + m] -= s;
     }
+    crate::flex::prestress::subtract_force(f, &mut ws.qz[fu..fu + nm]);
 }
 
 /// Adds body `j`'s inertia terms from its modal invariants (SID form) to the

@@ -206,6 +206,7 @@ fn flexible_terms(model: &Model, ws: &Workspace, x: &[f64], j: usize, ft: &mut F
         }
     }
     let eta = &x[qo..qo + f.n_modes];
+    crate::flex::prestress::subtract_force(f, &mut q_ext.as_mut_slice()[uo..uo + f.n_modes]); // −k_σ0, eq. (10.36)
     if let Some(inv) = &f.invariants {
         // SID body (eq. (11.2)): Σ m_k (V_a + W_a × ρ_k)·g =
         // V_a·(m g) + W_a·(c(η) × g), c(η) = c + Σ A_m η_m; modal

@@ -81,6 +81,9 @@ pub struct FlexBody {
     /// Geometric stiffness per unit load of a SID or nodal body (eq.
     /// (10.14)–(10.18)), used when `geometric_stiffening` is set.
     pub field: Option<FieldStiffening>,
+    /// Pre-stress `k_σ0`, `K_σ1` of a SID or nodal body (eq. (10.35)–
+    /// (10.37)); `stiffness` then holds `K + K_σ1`.
+    pub prestress: Option<super::prestress::Prestress>,
 }
 
 impl FlexBody {
@@ -133,6 +136,7 @@ impl FlexBody {
             rot_psi_psi: DMatrix::zeros(nm, nm),
             invariants,
             field: None,
+            prestress: None,
         };
         body.finish();
         body

@@ -6,4 +6,6 @@ pub mod body;
 pub mod invariant_form;
 pub mod invariants;
 pub mod particle_invariants;
+pub mod prestress;
+pub mod sid_layout;
 pub mod stiffening;

@@ -53,6 +53,9 @@ pub(super) fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelErr
         let gp = format!("{path}.geometric_stiffness");
         body.field = Some(super::geometric_stiffness::field_stiffening(&gp, g, nm)?);
     }
+    if let Some(k) = &n.ksigma {
+        super::prestress::apply(&format!("{path}.ksigma"), k, &mut body)?;
+    }
     Ok(body)
 }
 

@@ -6,6 +6,7 @@ pub mod error;
 pub mod flex_build;
 pub mod geometric_stiffness;
 pub mod limits;
+pub mod prestress;
 pub mod load;
 mod runnable;
 pub mod schema;

@@ -392,21 +392,69 @@ pub struct NodalSpec {
     /// (docs/model-format.md, docs/derivation.md eq. (10.14)–(10.18)).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub geometric_stiffness: Option<GeometricStiffnessSpec>,
+    /// Pre-stress (SID `ksigma`, docs/derivation.md eq. (10.35)–(10.37)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ksigma: Option<PrestressSpec>,
+}
+
+file_words! {
+    /// The layout of a body's geometric stiffness per unit load
+    /// (docs/model-format.md "Geometric stiffness per unit load").
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+    pub enum StiffnessLayout {
+        /// The 12 load cases `translation`, `linear` (eq. (10.16)).
+        Gyroflex = "gyroflex",
+        /// SID's `Ct1`, `Cr1`, `Oe1` (eq. (10.30)), geometric parts only.
+        Sid = "sid",
+    }
 }
 
 /// The geometric stiffness (projected on the modes, n×n, symmetric) of the
 /// stress state of 12 static load cases of the body clamped at its origin,
 /// per unit load: body forces per unit mass `b = e_i` (`translation[i]`,
 /// per m/s²) and `b = p_j e_i` (`linear[i][j]`, per 1/s²), body axes
-/// (docs/derivation.md eq. (10.15)).
-#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+/// (docs/derivation.md eq. (10.15)); or, with `layout = "sid"`, the same
+/// in the layout of SID's modal rows, `Ct1`, `Cr1`, `Oe1` (eq. (10.30)).
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct GeometricStiffnessSpec {
+    /// `"gyroflex"` (the default: `translation`, `linear`) or `"sid"`
+    /// (`Ct1`, `Cr1`, `Oe1`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layout: Option<StiffnessLayout>,
     /// `[K_x, K_y, K_z]`, each n×n (rows).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub translation: Vec<Vec<Vec<f64>>>,
     /// `[[K_xx, K_xy, K_xz], [K_yx, …], [K_zx, …]]`: `linear[i][j]` for
     /// the field `b = p_j e_i`, each n×n (rows).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub linear: Vec<Vec<Vec<Vec<f64>>>>,
+    /// SID `Ct.M1`, geometric part: per unit acceleration `a_x, a_y, a_z`
+    /// of the body frame, each n×n (`Ct1[i][m][n]` = SID `Ct.M1(m, i, n)`).
+    #[serde(rename = "Ct1", default, skip_serializing_if = "Vec::is_empty")]
+    pub ct1: Vec<Vec<Vec<f64>>>,
+    /// SID `Cr.M1`, geometric part: per unit angular acceleration
+    /// `α_x, α_y, α_z`, each n×n.
+    #[serde(rename = "Cr1", default, skip_serializing_if = "Vec::is_empty")]
+    pub cr1: Vec<Vec<Vec<f64>>>,
+    /// SID `Oe.M1`, geometric part: per unit centrifugal product
+    /// `ω_x², ω_y², ω_z², ω_xω_y, ω_yω_z, ω_xω_z`, each n×n.
+    #[serde(rename = "Oe1", default, skip_serializing_if = "Vec::is_empty")]
+    pub oe1: Vec<Vec<Vec<f64>>>,
+}
+
+/// Pre-stress of a body in its reference state (SID `ksigma`): the modal
+/// force `k_σ0` of the reference stresses and its geometric stiffness
+/// `K_σ1` (docs/derivation.md eq. (10.35)–(10.37)); each default zero.
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PrestressSpec {
+    /// `k_σ0`, one value per mode (SID `ksigma.M0`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub m0: Option<Vec<f64>>,
+    /// `K_σ1`, n×n symmetric (SID `ksigma.M1`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub m1: Option<Vec<Vec<f64>>>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -484,6 +532,9 @@ pub struct SidSpec {
     /// per load case), for `geometric_stiffening` (docs/model-format.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub geometric_stiffness: Option<GeometricStiffnessSpec>,
+    /// Pre-stress (SID `ksigma`, docs/derivation.md eq. (10.35)–(10.37)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ksigma: Option<PrestressSpec>,
     /// The axis along which nodes with a `foreshortening` matrix shorten
     /// (a beam's axis, docs/derivation.md eq. (10.9)); body frame, unit.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -3,7 +3,7 @@
 //! SID file of a beam or nodal body (`gyroflex invariants`).
 
 use super::error::{check_finite, err, ModelError};
-use super::schema::{SidNodeSpec, SidSpec};
+use super::schema::{SidNodeSpec, SidSpec, StiffnessLayout};
 use crate::flex::body::{FlexBody, FlexNode};
 use crate::flex::invariants::ModalInvariants;
 use nalgebra::{DMatrix, Matrix3, Vector3};
@@ -65,7 +65,7 @@ fn min_eig_rel(m: &DMatrix<f64>) -> (f64, f64) {
     (lo, if hi > 0.0 { lo / hi } else { 0.0 })
 }
 
-fn psd(path: &str, what: &str, m: &DMatrix<f64>) -> Result<(), ModelError> {
+pub(super) fn psd(path: &str, what: &str, m: &DMatrix<f64>) -> Result<(), ModelError> {
     let (lo, rel) = min_eig_rel(m);
     if rel < -PSD_TOL {
         return Err(err(
@@ -171,6 +171,9 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
     if let Some(g) = &s.geometric_stiffness {
         let gp = format!("{path}.geometric_stiffness");
         body.field = Some(super::geometric_stiffness::field_stiffening(&gp, g, nm)?);
+    }
+    if let Some(k) = &s.ksigma {
+        super::prestress::apply(&format!("{path}.ksigma"), k, &mut body)?;
     }
     node_foreshortening(path, s, &mut body)?;
     Ok(body)
@@ -514,9 +517,17 @@ fn arr3(v: &Vector3<f64>) -> [f64; 3] {
 
 /// The SID data of a body: its invariants (from its particles, eq. (11.1)
 /// –(11.2), without foreshortening), modal stiffness, nodes and, when it
-/// is stiffened, its geometric stiffness per unit load (eq. (10.18)).
+/// is stiffened, its geometric stiffness per unit load (eq. (10.18)), in
+/// gyroflex's layout; its pre-stress when it has one.
 pub fn sid_spec(body: &FlexBody) -> SidSpec {
+    sid_spec_in(body, StiffnessLayout::Gyroflex)
+}
+
+/// [`sid_spec`] with the geometric stiffness in `layout` (eq. (10.31)–
+/// (10.32) for SID's).
+pub fn sid_spec_in(body: &FlexBody, layout: StiffnessLayout) -> SidSpec {
     let inv = ModalInvariants::from_particles(body);
+    let (ksigma, stiffness) = super::prestress::prestress_spec(body);
     let nm = body.n_modes;
     let nonzero_rot =
         inv.rotary_shape.iter().any(|v| v.amax() > 0.0) || inv.rotary_shape_shape.amax() > 0.0;
@@ -542,11 +553,14 @@ pub fn sid_spec(body: &FlexBody) -> SidSpec {
         }),
         modal_stiffness: Some(
             (0..nm)
-                .map(|m| (0..nm).map(|n| body.stiffness[(m, n)]).collect())
+                .map(|m| (0..nm).map(|n| stiffness[(m, n)]).collect())
                 .collect(),
         ),
         frequencies: None,
-        geometric_stiffness: super::geometric_stiffness::geometric_stiffness_spec(body),
+        geometric_stiffness: super::geometric_stiffness::geometric_stiffness_spec_in(
+            body, layout,
+        ),
+        ksigma,
         foreshortening_axis: body
             .nodes
             .iter()

@@ -139,6 +139,7 @@ pub(super) fn flexible_body(
         }
         fs.qe[m] = qm;
     }
+    crate::flex::prestress::subtract_force(f, &mut fs.qe[..nm]); // −k_σ0, eq. (10.36)
 }
 
 /// Eliminates a flexible body's modal accelerations from its articulated

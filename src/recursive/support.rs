@@ -261,6 +261,9 @@ fn check_flex(what: &str, f: &FlexBody) -> Result<(), Unsupported> {
         rot_psi_psi,
         invariants,
         field,
+        // Pre-stress (eq. (10.35)–(10.37)): `K_σ1` is in `stiffness`, the
+        // force `−k_σ0` is added in the modal rows (R19).
+        prestress: _,
         // A field added to `FlexBody` must be named above (and handled) for
         // this to compile.
     } = f;

@@ -300,6 +300,7 @@ fn add_rotary_and_elastic(
                     q.potential += 0.5 * eta[m] * fb.stiffness[(m, n)] * eta[n];
                 }
             }
+            q.potential += crate::flex::prestress::linear_potential(fb, eta); // k_σ0ᵀη, eq. (10.37)
             q.h_N += bk.C_N_B * hr;
             q.kinetic += 0.5 * t2;
         }
