@@ -195,7 +195,9 @@ fn point_loads_do_not_allocate() {
 /// allocates nothing in the derivative or a step: a SID body read from the
 /// file `gyroflex invariants` writes for the stiffened spin-up beam (the
 /// invariants path, global formulation), and tree8_flexible's nodal body
-/// with load cases (the particle path, both formulations).
+/// with load cases and a pre-stress `ksigma` (the particle path, both
+/// formulations; docs/derivation.md (10.36)–(10.37), the energy observer
+/// included).
 #[test]
 fn load_case_stiffening_does_not_allocate() {
     use gyroflex::model::schema::GeometricStiffnessSpec;
@@ -225,6 +227,10 @@ fn load_case_stiffening_does_not_allocate() {
         linear: (0..3).map(|_| (0..3).map(|_| m1()).collect()).collect(),
         ..Default::default()
     });
+    nodal.ksigma = Some(gyroflex::model::schema::PrestressSpec {
+        m0: Some(vec![0.01; nm]),
+        m1: Some((0..nm).map(|i| (0..nm).map(|j| if i == j { 0.5 } else { 0.0 }).collect()).collect()),
+    });
     let tree = build(&s);
     for m in [sid, tree] {
         assert!(m.bodies.iter().any(|b| b
@@ -241,6 +247,7 @@ fn load_case_stiffening_does_not_allocate() {
             let n = allocations(|| {
                 sim.derivative(&x, &mut dx).unwrap();
                 sim.advance_to(0.05).unwrap();
+                assert!(sim.evaluate().unwrap().quantities().potential.is_finite());
             });
             assert_eq!(
                 n,

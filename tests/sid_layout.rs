@@ -298,8 +298,8 @@ fn sid_layout_body_equals_gyroflex_layout_body_in_both_formulations() {
 /// `λ = 6` is the published 7.3604 (Wright et al. 1982) to 1e-4 (the
 /// table's tolerance, as in tests/rotating_beam.rs), and equal to the
 /// beam's to 1e-9 (the same linearization: at the steady spin only
-/// `ω_z²` loads the beam). With the sign of `Oe1` reversed in the reader
-/// the frequency falls below the non-rotating 3.5160.
+/// `ω_z²` loads the beam). With the diagonal terms of (10.33) reversed in
+/// the reader the frequency is 14.74 (measured).
 #[test]
 fn rotating_cantilever_through_a_sid_layout_file_has_the_published_frequency() {
     let text = spinning_beam_toml(40);
@@ -752,7 +752,7 @@ fn both_layouts_and_unknown_layout_are_refused() {
     let line = e.to_string();
     println!("{line}");
     assert!(!line.contains('\n'), "{line}");
-    assert!(e.path.ends_with("geometric_stiffness.layout") || line.contains("layout"), "{line}");
+    assert_eq!(e.path, format!("{p}.layout"), "{line}");
     assert!(line.contains("nastran") && line.contains("sid") && line.contains("gyroflex"), "{line}");
 }
 
