@@ -299,10 +299,7 @@ fn run(cli: Cli) -> Result<(), String> {
             } else {
                 gyroflex::model::schema::StiffnessLayout::Gyroflex
             };
-            eprintln!(
-                "{}",
-                invariants::run_in(&model, &body, &output, layout)?
-            );
+            eprintln!("{}", invariants::run_in(&model, &body, &output, layout)?);
             Ok(())
         }
         Command::Plot {

@@ -229,7 +229,11 @@ fn load_case_stiffening_does_not_allocate() {
     });
     nodal.ksigma = Some(gyroflex::model::schema::PrestressSpec {
         m0: Some(vec![0.01; nm]),
-        m1: Some((0..nm).map(|i| (0..nm).map(|j| if i == j { 0.5 } else { 0.0 }).collect()).collect()),
+        m1: Some(
+            (0..nm)
+                .map(|i| (0..nm).map(|j| if i == j { 0.5 } else { 0.0 }).collect())
+                .collect(),
+        ),
     });
     let tree = build(&s);
     for m in [sid, tree] {

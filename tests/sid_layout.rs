@@ -79,7 +79,12 @@ fn conversion_and_inverse_round_trip_to_round_off() {
             cr1: std::array::from_fn(|_| sym(&mut rng, n)),
             oe1: std::array::from_fn(|_| sym(&mut rng, n)),
         };
-        let scale = inf(s.ct1.iter().chain(&s.cr1).chain(&s.oe1).flat_map(|m| m.iter().copied()));
+        let scale = inf(s
+            .ct1
+            .iter()
+            .chain(&s.cr1)
+            .chain(&s.oe1)
+            .flat_map(|m| m.iter().copied()));
         let (t, l) = s.to_load_cases();
         let back = SidStiffness::from_load_cases(&t, &l);
         worst = worst.max(max_diff(&s.ct1, &back.ct1) / scale);
@@ -241,7 +246,10 @@ fn sid_layout_body_equals_gyroflex_layout_body_in_both_formulations() {
     let text = floating_beam_text(true);
     let (p_sid, json) = through_sid_file(dir.path(), &text, "beam", StiffnessLayout::Sid);
     assert!(json.contains("\"layout\": \"sid\"") && json.contains("\"Oe1\""));
-    assert!(!json.contains("\"translation\""), "only SID's layout is written");
+    assert!(
+        !json.contains("\"translation\""),
+        "only SID's layout is written"
+    );
     let (p_gx, json_gx) = through_sid_file(dir.path(), &text, "beam", StiffnessLayout::Gyroflex);
     assert!(json_gx.contains("\"translation\"") && !json_gx.contains("\"Ct1\""));
     let sid = Model::from_file(&p_sid).unwrap();
@@ -250,7 +258,10 @@ fn sid_layout_body_equals_gyroflex_layout_body_in_both_formulations() {
     let mut lin_sid = sid_spec(&flex_body(&s, 1));
     lin_sid.geometric_stiffness = None;
     lin_sid.foreshortening_axis = None;
-    lin_sid.nodes.iter_mut().for_each(|n| n.foreshortening = None);
+    lin_sid
+        .nodes
+        .iter_mut()
+        .for_each(|n| n.foreshortening = None);
     let lin = build(&with_sid(&s, 1, lin_sid, None));
     assert!(sid.bodies[1].flex.as_ref().unwrap().geometric_stiffening);
     let inp = Inputs::new(&sid);
@@ -313,7 +324,9 @@ fn rotating_cantilever_through_a_sid_layout_file_has_the_published_frequency() {
         }
     }
     let rows = |m: &DMatrix<f64>| -> Vec<Vec<f64>> {
-        (0..n).map(|i| (0..n).map(|j| m[(i, j)]).collect()).collect()
+        (0..n)
+            .map(|i| (0..n).map(|j| m[(i, j)]).collect())
+            .collect()
     };
     let z = rows(&DMatrix::zeros(n, n));
     let mut oe1 = vec![z.clone(); 6];
@@ -360,7 +373,10 @@ fn rotating_cantilever_through_a_sid_layout_file_has_the_published_frequency() {
             .unwrap()
     };
     let published = 7.3604;
-    let (fs, fb6) = (lowest_near(&sid_model, published), lowest_near(&beam, published));
+    let (fs, fb6) = (
+        lowest_near(&sid_model, published),
+        lowest_near(&beam, published),
+    );
     let (rel_pub, rel_beam) = ((fs - published).abs() / published, (fs - fb6).abs() / fb6);
     println!("λ = 6 flapwise: SID-layout file {fs:.6}, beam {fb6:.6}, published {published}: {rel_pub:.2e}, {rel_beam:.2e}");
     assert!(rel_pub < 1e-4, "{fs} vs {published}");
@@ -396,12 +412,18 @@ geometric_stiffening = false
 /// positive definite).
 fn random_prestress(fb: &FlexBody, rng: &mut Rng, f0: f64, rel: f64) -> PrestressSpec {
     let n = fb.n_modes;
-    let kmin = (0..n).map(|m| fb.stiffness[(m, m)]).fold(f64::INFINITY, f64::min);
+    let kmin = (0..n)
+        .map(|m| fb.stiffness[(m, m)])
+        .fold(f64::INFINITY, f64::min);
     let f0 = f0 * kmin;
     let s = sym(rng, n) * (0.25 * rel * kmin);
     PrestressSpec {
         m0: Some((0..n).map(|_| f0 * rng.uniform()).collect()),
-        m1: Some((0..n).map(|i| (0..n).map(|j| s[(i, j)]).collect()).collect()),
+        m1: Some(
+            (0..n)
+                .map(|i| (0..n).map(|j| s[(i, j)]).collect())
+                .collect(),
+        ),
     }
 }
 
@@ -461,9 +483,7 @@ fn prestressed_body_deflects_to_minus_k_inverse_k_sigma0() {
             let mut sim = Simulation::with_engine(m.clone(), engine);
             sim.advance_to(20.0).unwrap();
             let eta = &sim.state().x[..l.nq];
-            rest.push(
-                inf(eta.iter().zip(eta_star.iter()).map(|(a, b)| a - b)) / eta_star.amax(),
-            );
+            rest.push(inf(eta.iter().zip(eta_star.iter()).map(|(a, b)| a - b)) / eta_star.amax());
         }
         println!(
             "m1 {with_m1}: |η̈(η*)| / |η̈(0)| global {eg:.2e}, recursive {er:.2e}; rest after 20 s: global {:.2e}, recursive {:.2e} of |η*| = {:.3e}",
@@ -526,7 +546,11 @@ fn prestressed_frequencies_matrices_and_linearization_use_k_plus_k_sigma1() {
     let gm = dynamics::global_matrices(&m, &mut ws, &x, &Inputs::new(&m)).unwrap();
     assert_eq!(gm.k, k_eff, "matrices' K is K + K_σ1");
     let q: Vec<f64> = gm.q_ext.iter().copied().collect();
-    assert_eq!(q, k0.iter().map(|v| -v).collect::<Vec<_>>(), "Q_ext = −k_σ0");
+    assert_eq!(
+        q,
+        k0.iter().map(|v| -v).collect::<Vec<_>>(),
+        "Q_ext = −k_σ0"
+    );
     let ss = linearize(&m, &State::initial(&m)).unwrap();
     let n = fb.n_modes;
     let want_a = -mm.clone().lu().solve(&k_eff).unwrap();
@@ -547,7 +571,11 @@ fn prestressed_frequencies_matrices_and_linearization_use_k_plus_k_sigma1() {
 /// the bound; the energy scale is the wheel's ~900 J).
 #[test]
 fn prestressed_free_floating_body_conserves_energy_with_the_prestress_potential() {
-    let s = with_dopri(torque_free(spec_from_str(&floating_beam_text(false))), 1e-12, 1e-12);
+    let s = with_dopri(
+        torque_free(spec_from_str(&floating_beam_text(false))),
+        1e-12,
+        1e-12,
+    );
     let fb = flex_body(&s, 1);
     let mut rng = Rng::new(4);
     let k = random_prestress(&fb, &mut rng, 0.01, 0.5);
@@ -704,7 +732,11 @@ fn sid_layout_dimensions_are_checked() {
         &["6 matrices", "ω_xω_y", "found 3"],
     );
     assert_error(
-        &nodal_model(&sid_gs(&list(I2, 3), "[[[1.0]], [[1.0]], [[1.0]]]", &list(I2, 6))),
+        &nodal_model(&sid_gs(
+            &list(I2, 3),
+            "[[[1.0]], [[1.0]], [[1.0]]]",
+            &list(I2, 6),
+        )),
         &format!("{p}.Cr1[0]"),
         &["one row per mode", "2 modes", "found 1"],
     );
@@ -734,7 +766,11 @@ fn both_layouts_and_unknown_layout_are_refused() {
     assert_error(
         &nodal_model(&both),
         &format!("{p}.translation"),
-        &["Ct1, Cr1 and Oe1 alone", "layout = \"sid\"", "found translation"],
+        &[
+            "Ct1, Cr1 and Oe1 alone",
+            "layout = \"sid\"",
+            "found translation",
+        ],
     );
     let gx_with_sid = format!(
         ", geometric_stiffness = {{ translation = {t}, linear = [{t}, {t}, {t}], Oe1 = {o} }}",
@@ -747,13 +783,16 @@ fn both_layouts_and_unknown_layout_are_refused() {
         &["translation and linear", "found Oe1", "layout = \"sid\""],
     );
     let unknown = good_sid_gs().replace("\"sid\"", "\"nastran\"");
-    let e = Model::from_str(&nodal_model(&unknown), Format::Toml, "<sid>")
-        .expect_err("unknown layout");
+    let e =
+        Model::from_str(&nodal_model(&unknown), Format::Toml, "<sid>").expect_err("unknown layout");
     let line = e.to_string();
     println!("{line}");
     assert!(!line.contains('\n'), "{line}");
     assert_eq!(e.path, format!("{p}.layout"), "{line}");
-    assert!(line.contains("nastran") && line.contains("sid") && line.contains("gyroflex"), "{line}");
+    assert!(
+        line.contains("nastran") && line.contains("sid") && line.contains("gyroflex"),
+        "{line}"
+    );
 }
 
 #[test]
@@ -790,4 +829,35 @@ fn ksigma_errors_name_the_field() {
         &format!("{p}.m2"),
         &["m0", "m1", "m2"],
     );
+}
+
+/// `gyroflex invariants … --layout sid` writes `layout = "sid"`, `Ct1`,
+/// `Cr1`, `Oe1` and no `translation`; the default writes the 12 load cases
+/// and no SID fields; an unknown layout is refused by the command line.
+#[test]
+fn invariants_command_writes_either_layout() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.toml");
+    std::fs::write(&model, floating_beam_text(false)).unwrap();
+    let run = |extra: &[&str], out: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_gyroflex"))
+            .arg("invariants")
+            .arg(&model)
+            .args(["--body", "beam", "-o"])
+            .arg(dir.path().join(out))
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    assert!(run(&["--layout", "sid"], "sid.json").status.success());
+    assert!(run(&[], "gx.json").status.success());
+    let sid = std::fs::read_to_string(dir.path().join("sid.json")).unwrap();
+    let gx = std::fs::read_to_string(dir.path().join("gx.json")).unwrap();
+    for k in ["\"layout\": \"sid\"", "\"Ct1\"", "\"Cr1\"", "\"Oe1\""] {
+        assert!(sid.contains(k) && !gx.contains(k), "{k}");
+    }
+    for k in ["\"translation\"", "\"linear\""] {
+        assert!(gx.contains(k) && !sid.contains(k), "{k}");
+    }
+    assert!(!run(&["--layout", "nastran"], "bad.json").status.success());
 }

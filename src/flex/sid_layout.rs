@@ -48,7 +48,10 @@ impl SidStiffness {
     /// `linear[i][j] = K_σ[p_j e_i]`, eq. (10.31)–(10.32):
     /// `Ct1_i = −K_i`, `Cr1_k = Σ_ij ε_ijk K_ij`, and, for `ω_q,c = ω_a ω_b`,
     /// `Oe1_c = tr K_·· − K_aa` when `a = b`, `−(K_ab + K_ba)` otherwise.
-    pub fn from_load_cases(translation: &[DMatrix<f64>; 3], linear: &[[DMatrix<f64>; 3]; 3]) -> Self {
+    pub fn from_load_cases(
+        translation: &[DMatrix<f64>; 3],
+        linear: &[[DMatrix<f64>; 3]; 3],
+    ) -> Self {
         let n = translation[0].nrows();
         let ct1 = std::array::from_fn(|i| -&translation[i]);
         let mut cr1: [DMatrix<f64>; 3] = std::array::from_fn(|_| DMatrix::zeros(n, n));
@@ -88,8 +91,9 @@ impl SidStiffness {
             let (k, s) = levi_civita(a, b);
             (&self.cr1[k] * s - &self.oe1[c]) * 0.5
         };
-        let linear =
-            std::array::from_fn(|a| std::array::from_fn(|b| if a == b { diag(a) } else { off(a, b) }));
+        let linear = std::array::from_fn(|a| {
+            std::array::from_fn(|b| if a == b { diag(a) } else { off(a, b) })
+        });
         (translation, linear)
     }
 

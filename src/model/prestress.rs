@@ -24,7 +24,10 @@ pub fn apply(path: &str, spec: &PrestressSpec, body: &mut FlexBody) -> Result<()
             if v.len() != nm {
                 return Err(err(
                     &p,
-                    format!("expected one value per mode ({nm} modes), found {}", v.len()),
+                    format!(
+                        "expected one value per mode ({nm} modes), found {}",
+                        v.len()
+                    ),
                 ));
             }
             check_finite(&p, v)?;

@@ -557,9 +557,7 @@ pub fn sid_spec_in(body: &FlexBody, layout: StiffnessLayout) -> SidSpec {
                 .collect(),
         ),
         frequencies: None,
-        geometric_stiffness: super::geometric_stiffness::geometric_stiffness_spec_in(
-            body, layout,
-        ),
+        geometric_stiffness: super::geometric_stiffness::geometric_stiffness_spec_in(body, layout),
         ksigma,
         foreshortening_axis: body
             .nodes
