@@ -7,6 +7,7 @@ pub mod flex_build;
 pub mod geometric_stiffness;
 pub mod limits;
 pub mod load;
+pub mod prestress;
 mod runnable;
 pub mod schema;
 pub mod sid;
