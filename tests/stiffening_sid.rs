@@ -71,6 +71,7 @@ fn as_nodal(s: &ModelFile, i: usize) -> ModelFile {
             mass: 0.0,
             inertia: [0.0; 3],
             inertia_products: [0.0; 3],
+            second_order: None,
         });
         for m in 0..nm {
             phi[m].push(arr(&n.phi[m]));
@@ -85,6 +86,7 @@ fn as_nodal(s: &ModelFile, i: usize) -> ModelFile {
             mass: p.mass,
             inertia: [ib[(0, 0)], ib[(1, 1)], ib[(2, 2)]],
             inertia_products: [ib[(0, 1)], ib[(0, 2)], ib[(1, 2)]],
+            second_order: None,
         });
         for m in 0..nm {
             phi[m].push(arr(&p.phi[m]));

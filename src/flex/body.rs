@@ -14,9 +14,7 @@
 
 use super::beam::{beam_fe, element_at, family_modes, shape_matrix, BeamFe, BeamModes, BeamSpec};
 use super::invariants::ModalInvariants;
-use super::stiffening::{
-    foreshortening, foreshortening_column, FieldPoint, FieldStiffening, Foreshortening,
-};
+use super::stiffening::{FieldPoint, FieldStiffening, Foreshortening, SecondOrder};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// A mass point of a flexible body.
@@ -30,8 +28,9 @@ pub struct Particle {
     /// Translation and small-rotation shape per mode.
     pub phi: Vec<Vector3<f64>>,
     pub psi: Vec<Vector3<f64>>,
-    /// Foreshortening matrix `G` (eq. (10.9)) of a beam point, if any.
-    pub fs: Option<DMatrix<f64>>,
+    /// Second-order displacement (eq. (10.9), (10.20)): a beam point's
+    /// foreshortening, or a device mass on a node with a general term.
+    pub fs: Option<SecondOrder>,
 }
 
 /// A named point of a flexible body where things attach or are measured.
@@ -41,8 +40,9 @@ pub struct FlexNode {
     pub r_NB_B: Vector3<f64>,
     pub phi: Vec<Vector3<f64>>,
     pub psi: Vec<Vector3<f64>>,
-    /// Foreshortening matrix `G` (eq. (10.9)) of a beam node, if any.
-    pub fs: Option<DMatrix<f64>>,
+    /// Second-order displacement (eq. (10.9), (10.20)): a beam node's
+    /// foreshortening, or a SID or nodal node's `second_order`, if any.
+    pub fs: Option<SecondOrder>,
 }
 
 /// Modal data of one flexible body.
@@ -176,7 +176,8 @@ impl FlexBody {
         let node = &self.nodes[n];
         if let Some(inv) = self.invariants.as_mut() {
             inv.add_point_mass(&node.r_NB_B, &node.phi, mass);
-            // A foreshortening node's mass adds its load cases (eq. (10.18)).
+            // A node's mass with a second-order term adds its load cases
+            // (eq. (10.18), (10.22)).
             if let (Some(field), Some(g)) = (self.field.as_mut(), node.fs.as_ref()) {
                 field.add_point_mass(mass, &node.r_NB_B, &self.fs_axis, g);
             }
@@ -201,14 +202,15 @@ impl FlexBody {
 
     /// Body-frame offset from the origin, elastic velocity and elastic
     /// acceleration at `η̈ = 0` of a point with shapes `phi` and
-    /// foreshortening `fs` (eq. (10.1), (10.9)):
-    /// `ρ = p + Φη − ½ (ηᵀGη) x̂`, `ρ̇ = Φη̇ − (ηᵀGη̇) x̂`, bias `−(η̇ᵀGη̇) x̂`.
+    /// second-order term `fs` (eq. (10.1), (10.9), (10.21)):
+    /// `ρ = p + Φη + δ`, `ρ̇ = Φη̇ + δ̇`, bias `δ̈|_{η̈=0}`; for a beam point
+    /// `δ = −½ (ηᵀGη) x̂`, `δ̇ = −(ηᵀGη̇) x̂`, bias `−(η̇ᵀGη̇) x̂`.
     #[inline]
     pub fn point_motion(
         &self,
         p0: &Vector3<f64>,
         phi: &[Vector3<f64>],
-        fs: Option<&DMatrix<f64>>,
+        fs: Option<&SecondOrder>,
         eta: &[f64],
         eta_d: &[f64],
     ) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
@@ -219,19 +221,28 @@ impl FlexBody {
             vel += phi[m] * eta_d[m];
         }
         let mut bias = Vector3::zeros();
-        if let (true, Some(g)) = (self.geometric_stiffening, fs) {
-            let (mut ege, mut eged, mut edged) = (0.0, 0.0, 0.0);
-            for m in 0..eta.len() {
-                for n in 0..eta.len() {
-                    let gmn = g[(m, n)];
-                    ege += eta[m] * gmn * eta[n];
-                    eged += eta[m] * gmn * eta_d[n];
-                    edged += eta_d[m] * gmn * eta_d[n];
+        match (self.geometric_stiffening, fs) {
+            (true, Some(SecondOrder::Axis(g))) => {
+                let (mut ege, mut eged, mut edged) = (0.0, 0.0, 0.0);
+                for m in 0..eta.len() {
+                    for n in 0..eta.len() {
+                        let gmn = g[(m, n)];
+                        ege += eta[m] * gmn * eta[n];
+                        eged += eta[m] * gmn * eta_d[n];
+                        edged += eta_d[m] * gmn * eta_d[n];
+                    }
                 }
+                rho -= self.fs_axis * (0.5 * ege);
+                vel -= self.fs_axis * eged;
+                bias -= self.fs_axis * edged;
             }
-            rho -= self.fs_axis * (0.5 * ege);
-            vel -= self.fs_axis * eged;
-            bias -= self.fs_axis * edged;
+            (true, Some(so)) => {
+                let d = so.motion(&self.fs_axis, eta, eta_d);
+                rho += d.disp;
+                vel += d.rate;
+                bias += d.bias;
+            }
+            _ => {}
         }
         (rho, vel, bias)
     }
@@ -265,8 +276,8 @@ impl FlexBody {
         }
     }
 
-    /// The foreshortening of particle `p` (eq. (10.9)), zero without
-    /// stiffening or without a foreshortening matrix.
+    /// The second-order displacement of particle `p` (eq. (10.9),
+    /// (10.21)), zero without stiffening or without a second-order term.
     #[inline]
     pub fn particle_foreshortening(
         &self,
@@ -275,13 +286,13 @@ impl FlexBody {
         eta_d: &[f64],
     ) -> Foreshortening {
         match (self.geometric_stiffening, p.fs.as_ref()) {
-            (true, Some(g)) => foreshortening(&self.fs_axis, g, eta, eta_d),
+            (true, Some(so)) => so.motion(&self.fs_axis, eta, eta_d),
             _ => Foreshortening::NONE,
         }
     }
 
-    /// `∂δρ/∂η_m = −(Gη)_m x̂` of particle `p` (eq. (10.11)), zero without
-    /// stiffening.
+    /// `∂δρ/∂η_m` of particle `p`: `−(Gη)_m x̂` (eq. (10.11)) or
+    /// `Σ_i (𝒢_iη)_m e_i` (eq. (10.21)), zero without stiffening.
     #[inline]
     pub fn particle_foreshortening_column(
         &self,
@@ -290,50 +301,66 @@ impl FlexBody {
         m: usize,
     ) -> Vector3<f64> {
         match (self.geometric_stiffening, p.fs.as_ref()) {
-            (true, Some(g)) => foreshortening_column(&self.fs_axis, g, eta, m),
+            (true, Some(so)) => so.column(&self.fs_axis, eta, m),
             _ => Vector3::zeros(),
         }
     }
 
-    /// Body-frame offset `ρ = p + Φη − ½ (ηᵀGη) x̂` of a point alone
-    /// (eq. (10.1), (10.9)).
+    /// Body-frame offset `ρ = p + Φη + δ` of a point alone (eq. (10.1),
+    /// (10.9), (10.21)).
     pub fn point_position(
         &self,
         p0: &Vector3<f64>,
         phi: &[Vector3<f64>],
-        fs: Option<&DMatrix<f64>>,
+        fs: Option<&SecondOrder>,
         eta: &[f64],
     ) -> Vector3<f64> {
         let mut rho = *p0;
         for m in 0..eta.len() {
             rho += phi[m] * eta[m];
         }
-        if let (true, Some(g)) = (self.geometric_stiffening, fs) {
-            let mut ege = 0.0;
-            for m in 0..eta.len() {
-                for n in 0..eta.len() {
-                    ege += eta[m] * g[(m, n)] * eta[n];
+        match (self.geometric_stiffening, fs) {
+            (true, Some(SecondOrder::Axis(g))) => {
+                let mut ege = 0.0;
+                for m in 0..eta.len() {
+                    for n in 0..eta.len() {
+                        ege += eta[m] * g[(m, n)] * eta[n];
+                    }
+                }
+                rho -= self.fs_axis * (0.5 * ege);
+            }
+            (true, Some(SecondOrder::General(g))) => {
+                for (i, gi) in g.iter().enumerate() {
+                    let mut ege = 0.0;
+                    for m in 0..eta.len() {
+                        for n in 0..eta.len() {
+                            ege += eta[m] * gi[(m, n)] * eta[n];
+                        }
+                    }
+                    rho[i] += 0.5 * ege;
                 }
             }
-            rho -= self.fs_axis * (0.5 * ege);
+            _ => {}
         }
         rho
     }
 
-    /// Shape column `∂ρ/∂η_m = Φ_m − (Gη)_m x̂` of a point (eq. (10.9)).
+    /// Shape column `∂ρ/∂η_m`: `Φ_m − (Gη)_m x̂` of a beam point (eq.
+    /// (10.9)), `Φ_m + Σ_i (𝒢_iη)_m e_i` of a general one (eq. (10.21)).
     #[inline]
     pub fn point_shape(
         &self,
         phi: &[Vector3<f64>],
-        fs: Option<&DMatrix<f64>>,
+        fs: Option<&SecondOrder>,
         eta: &[f64],
         m: usize,
     ) -> Vector3<f64> {
         match (self.geometric_stiffening, fs) {
-            (true, Some(g)) => {
+            (true, Some(SecondOrder::Axis(g))) => {
                 let ge: f64 = (0..eta.len()).map(|n| g[(m, n)] * eta[n]).sum();
                 phi[m] - self.fs_axis * ge
             }
+            (true, Some(so)) => phi[m] + so.column(&self.fs_axis, eta, m),
             _ => phi[m],
         }
     }
@@ -479,7 +506,7 @@ impl BeamShapes<'_> {
                     I_B: x * x.transpose() * (spec.polar_inertia_per_length * h * w),
                     phi,
                     psi,
-                    fs: Some(&g_node[e] + self.foreshortening(e, xi)),
+                    fs: Some(SecondOrder::Axis(&g_node[e] + self.foreshortening(e, xi))),
                 });
             }
         }
@@ -507,7 +534,7 @@ impl BeamShapes<'_> {
                     I_B: rot * Matrix3::from_diagonal(&pm.inertia) * rot.transpose(),
                     phi,
                     psi,
-                    fs: Some(&g_node[e] + self.foreshortening(e, xi)),
+                    fs: Some(SecondOrder::Axis(&g_node[e] + self.foreshortening(e, xi))),
                 }
             })
             .collect()
@@ -531,7 +558,7 @@ impl BeamShapes<'_> {
                 r_NB_B: fe.nodes[k],
                 phi,
                 psi,
-                fs: Some(g_node[k].clone()),
+                fs: Some(SecondOrder::Axis(g_node[k].clone())),
             });
         }
         let mut root = nodes[0].clone();

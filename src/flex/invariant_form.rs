@@ -17,21 +17,31 @@ impl FlexBody {
     /// their inertial loads stiffen it as before. The nodes keep their
     /// foreshortening kinematics (eq. (10.9)), so the loads transmitted at
     /// them (children's hinges, devices, point loads) stiffen the body as
-    /// on the particle path. A SID body is returned unchanged.
+    /// on the particle path (a general node's term, eq. (10.20), as well).
+    /// A SID body is returned unchanged.
     pub fn in_invariant_form(&self) -> FlexBody {
         if self.invariants.is_some() {
             return self.clone();
         }
         let mut out = self.clone();
         let inv = ModalInvariants::from_particles(self);
+        let second_order = || {
+            self.particles
+                .iter()
+                .filter_map(|p| p.fs.as_ref().map(|g| (p.mass, p.r_PB_B, g)))
+        };
         if self.geometric_stiffening && self.field.is_none() {
             out.field = Some(FieldStiffening::of_foreshortening(
                 self.n_modes,
                 &self.fs_axis,
-                self.particles
-                    .iter()
-                    .filter_map(|p| p.fs.as_ref().map(|g| (p.mass, p.r_PB_B, g))),
+                second_order(),
             ));
+        } else if let (true, Some(field)) = (self.geometric_stiffening, out.field.as_mut()) {
+            // A nodal body's own load cases, and those of the device masses
+            // on its nodes with a second-order term (eq. (10.22)).
+            if second_order().next().is_some() {
+                field.add_particles(&self.fs_axis, second_order());
+            }
         }
         out.particles = Vec::new();
         out.invariants = Some(inv);

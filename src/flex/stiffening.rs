@@ -69,6 +69,56 @@ pub fn foreshortening_column(
     -axis * ge
 }
 
+/// The second-order displacement of a point (eq. (10.14), (10.20)):
+/// a beam point's foreshortening along the body's `fs_axis` `x̂`,
+/// `δ = −½ (ηᵀGη) x̂` (eq. (10.9), `𝒢_i = −x̂_i G`), kept as one matrix so
+/// that the beam path costs one quadratic form; or a general node of a SID
+/// or nodal body, `δ_i = ½ ηᵀ𝒢_iη` along `e_i` (`𝒢_i` symmetric).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SecondOrder {
+    /// Foreshortening matrix `G` along the body's `fs_axis` (eq. (10.9)).
+    Axis(DMatrix<f64>),
+    /// `[𝒢_x, 𝒢_y, 𝒢_z]` (eq. (10.20)).
+    General(Box<[DMatrix<f64>; 3]>),
+}
+
+impl SecondOrder {
+    /// `δ`, `δ̇` and the bias `∂²δ/∂t²|_{η̈=0}` (eq. (10.9), (10.21)).
+    #[inline]
+    pub fn motion(&self, axis: &Vector3<f64>, eta: &[f64], eta_d: &[f64]) -> Foreshortening {
+        match self {
+            SecondOrder::Axis(g) => foreshortening(axis, g, eta, eta_d),
+            SecondOrder::General(g) => field_foreshortening(g, eta, eta_d),
+        }
+    }
+
+    /// `∂δ/∂η_m`: `−(Gη)_m x̂` or `Σ_i (𝒢_iη)_m e_i` (eq. (10.11), (10.21)).
+    #[inline]
+    pub fn column(&self, axis: &Vector3<f64>, eta: &[f64], m: usize) -> Vector3<f64> {
+        match self {
+            SecondOrder::Axis(g) => foreshortening_column(axis, g, eta, m),
+            SecondOrder::General(g) => field_column(g, eta, m),
+        }
+    }
+
+    /// Whether every matrix is `n × n`.
+    pub fn is_n_by_n(&self, n: usize) -> bool {
+        let sq = |g: &DMatrix<f64>| g.nrows() == n && g.ncols() == n;
+        match self {
+            SecondOrder::Axis(g) => sq(g),
+            SecondOrder::General(g) => g.iter().all(sq),
+        }
+    }
+
+    /// The three matrices `𝒢_i` (eq. (10.20)): `−x̂_i G` for a beam point.
+    pub fn fields(&self, axis: &Vector3<f64>) -> [DMatrix<f64>; 3] {
+        match self {
+            SecondOrder::Axis(g) => std::array::from_fn(|i| g * (-axis[i])),
+            SecondOrder::General(g) => (**g).clone(),
+        }
+    }
+}
+
 /// Geometric stiffening of a SID or nodal body from its load cases
 /// (docs/derivation.md eq. (10.14)–(10.18)): the geometric stiffness per
 /// unit load of the 3 uniform body-force fields `b = e_i` and the 9 linear
@@ -123,45 +173,70 @@ impl FieldStiffening {
         }
     }
 
-    /// The load cases of particles with foreshortening matrices `G_k`
-    /// along `axis` (a beam, eq. (10.9): `𝒢_k = −G_k x̂`), eq. (10.18):
-    /// `K_σ[e_i] = Σ m_k x̂_i G_k`, `K_σ[p_j e_i] = Σ m_k p_k,j x̂_i G_k`.
+    /// The load cases of particles with second-order terms: foreshortening
+    /// matrices `G_k` along `axis` (a beam, eq. (10.9): `𝒢_k = −G_k x̂`),
+    /// eq. (10.18): `K_σ[e_i] = Σ m_k x̂_i G_k`,
+    /// `K_σ[p_j e_i] = Σ m_k p_k,j x̂_i G_k`; or general ones (eq. (10.22)):
+    /// `K_σ[e_i] = −Σ m_k 𝒢_i,k`, `K_σ[p_j e_i] = −Σ m_k p_k,j 𝒢_i,k`.
     pub fn of_foreshortening<'a>(
         n: usize,
         axis: &Vector3<f64>,
-        particles: impl Iterator<Item = (f64, Vector3<f64>, &'a DMatrix<f64>)>,
+        particles: impl Iterator<Item = (f64, Vector3<f64>, &'a SecondOrder)>,
     ) -> Self {
         let mut t: [DMatrix<f64>; 3] = std::array::from_fn(|_| DMatrix::zeros(n, n));
         let mut l: [[DMatrix<f64>; 3]; 3] =
             std::array::from_fn(|_| std::array::from_fn(|_| DMatrix::zeros(n, n)));
-        for (m, p, g) in particles {
-            for i in 0..3 {
-                t[i] += g * (m * axis[i]);
-                for j in 0..3 {
-                    l[i][j] += g * (m * axis[i] * p[j]);
+        for (m, p, so) in particles {
+            match so {
+                SecondOrder::Axis(g) => {
+                    for i in 0..3 {
+                        t[i] += g * (m * axis[i]);
+                        for j in 0..3 {
+                            l[i][j] += g * (m * axis[i] * p[j]);
+                        }
+                    }
+                }
+                SecondOrder::General(g) => {
+                    for i in 0..3 {
+                        t[i] -= &g[i] * m;
+                        for j in 0..3 {
+                            l[i][j] -= &g[i] * (m * p[j]);
+                        }
+                    }
                 }
             }
         }
         FieldStiffening::new(t, l)
     }
 
-    /// Adds a point mass `m` at `p` foreshortening by `G` along `axis` (a
-    /// device on a beam node of a SID body): its terms of eq. (10.18).
+    /// Adds the load cases of particles with second-order terms (as
+    /// [`FieldStiffening::of_foreshortening`]) to these.
+    pub fn add_particles<'a>(
+        &mut self,
+        axis: &Vector3<f64>,
+        particles: impl Iterator<Item = (f64, Vector3<f64>, &'a SecondOrder)>,
+    ) {
+        let n = self.translation[0].nrows();
+        let more = FieldStiffening::of_foreshortening(n, axis, particles);
+        for i in 0..3 {
+            self.translation[i] += &more.translation[i];
+            for j in 0..3 {
+                self.linear[i][j] += &more.linear[i][j];
+            }
+        }
+        *self = FieldStiffening::new(self.translation.clone(), self.linear.clone());
+    }
+
+    /// Adds a point mass `m` at `p` with the second-order term `so` (a
+    /// device on a node of a SID body): its terms of eq. (10.18), (10.22).
     pub fn add_point_mass(
         &mut self,
         m: f64,
         p: &Vector3<f64>,
         axis: &Vector3<f64>,
-        g: &DMatrix<f64>,
+        so: &SecondOrder,
     ) {
-        let point = FieldStiffening::of_foreshortening(g.nrows(), axis, [(m, *p, g)].into_iter());
-        for i in 0..3 {
-            self.translation[i] += &point.translation[i];
-            for j in 0..3 {
-                self.linear[i][j] += &point.linear[i][j];
-            }
-        }
-        *self = FieldStiffening::new(self.translation.clone(), self.linear.clone());
+        self.add_particles(axis, [(m, *p, so)].into_iter());
     }
 
     /// `K_σ[b]` of the rigid-motion field `b(p) = b0 + B p` (eq. (10.16)):
@@ -256,7 +331,9 @@ mod tests {
             (1.5, Vector3::new(1.0, 0.2, -0.4), &g1),
             (0.7, Vector3::new(-2.0, 0.5, 1.1), &g2),
         ];
-        let fsf = FieldStiffening::of_foreshortening(2, &axis, parts.iter().copied());
+        let (s1, s2) = (SecondOrder::Axis(g1.clone()), SecondOrder::Axis(g2.clone()));
+        let so = [(parts[0].0, parts[0].1, &s1), (parts[1].0, parts[1].1, &s2)];
+        let fsf = FieldStiffening::of_foreshortening(2, &axis, so.into_iter());
         let (eta, eta_d) = ([0.2, -0.1], [0.7, 0.4]);
         let (mut s, mut e) = (Vector3::zeros(), nalgebra::Matrix3::zeros());
         for (m, p, g) in parts {

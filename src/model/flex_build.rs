@@ -53,6 +53,11 @@ pub(super) fn nodal_body(path: &str, n: &NodalSpec) -> Result<FlexBody, ModelErr
         let gp = format!("{path}.geometric_stiffness");
         body.field = Some(super::geometric_stiffness::field_stiffening(&gp, g, nm)?);
     }
+    super::sid::second_order_needs_field(
+        &format!("{path}.nodes"),
+        &format!("{path}.geometric_stiffness"),
+        &body,
+    )?;
     Ok(body)
 }
 
@@ -70,13 +75,24 @@ fn nodal_node(path: &str, n: &NodalSpec, k: usize) -> Result<(FlexNode, Particle
     }
     let i = nodal_rotary_inertia(&p, node)?;
     let (phi, psi) = nodal_shapes(path, n, k)?;
+    // The node's second-order term (eq. (10.20)) moves what attaches
+    // there; the node's own mass is the body's, whose stiffening is in
+    // its geometric_stiffness, so its particle has none.
+    let fs = match &node.second_order {
+        Some(g) => Some(super::sid::second_order(
+            &format!("{p}.second_order"),
+            g,
+            n.modes.len(),
+        )?),
+        None => None,
+    };
     Ok((
         FlexNode {
             name: node.name.clone(),
             r_NB_B: Vector3::from(node.position),
             phi: phi.clone(),
             psi: psi.clone(),
-            fs: None,
+            fs,
         },
         Particle {
             r_PB_B: Vector3::from(node.position),

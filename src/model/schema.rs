@@ -424,6 +424,12 @@ pub struct NodeSpec {
     /// Rotary inertia products `[Ixy, Ixz, Iyz]` [kg m^2].
     #[serde(default)]
     pub inertia_products: [f64; 3],
+    /// Second-order displacement `[𝒢_x, 𝒢_y, 𝒢_z]` of the node (each n×n,
+    /// symmetric; docs/derivation.md eq. (10.20)): the node moves by
+    /// `½ ηᵀ𝒢_iη` along `e_i` when the body is stiffened, so loads
+    /// transmitted there stiffen it (docs/model-format.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub second_order: Option<Vec<Vec<Vec<f64>>>>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -509,6 +515,12 @@ pub struct SidNodeSpec {
     /// the body is stiffened, so loads transmitted there stiffen it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub foreshortening: Option<Vec<Vec<f64>>>,
+    /// Second-order displacement `[𝒢_x, 𝒢_y, 𝒢_z]` of the node (each n×n,
+    /// symmetric; eq. (10.20), SID's `phi` Taylor term of order 1): the
+    /// node moves by `½ ηᵀ𝒢_iη` along `e_i` when the body is stiffened.
+    /// Not together with `foreshortening`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub second_order: Option<Vec<Vec<Vec<f64>>>>,
 }
 
 fn default_true() -> bool {

@@ -6,6 +6,7 @@ use super::error::{check_finite, err, ModelError};
 use super::schema::{SidNodeSpec, SidSpec};
 use crate::flex::body::{FlexBody, FlexNode};
 use crate::flex::invariants::ModalInvariants;
+use crate::flex::stiffening::SecondOrder;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 fn count(path: &str, what: &str, n: usize, found: usize) -> Result<(), ModelError> {
@@ -123,9 +124,20 @@ fn nodes(path: &str, ns: &[SidNodeSpec], nm: usize) -> Result<Vec<FlexNode>, Mod
             }
             None => vec![Vector3::zeros(); nm],
         };
-        let fs = match &n.foreshortening {
-            Some(rows) => Some(square(&format!("{p}.foreshortening"), rows, nm)?),
-            None => None,
+        let fs = match (&n.foreshortening, &n.second_order) {
+            (Some(_), Some(_)) => {
+                return Err(err(
+                    format!("{p}.second_order"),
+                    "expected either foreshortening or second_order on a node, found both",
+                ))
+            }
+            (Some(rows), None) => Some(SecondOrder::Axis(square(
+                &format!("{p}.foreshortening"),
+                rows,
+                nm,
+            )?)),
+            (None, Some(g)) => Some(second_order(&format!("{p}.second_order"), g, nm)?),
+            (None, None) => None,
         };
         out.push(FlexNode {
             name: n.name.clone(),
@@ -136,6 +148,50 @@ fn nodes(path: &str, ns: &[SidNodeSpec], nm: usize) -> Result<Vec<FlexNode>, Mod
         });
     }
     Ok(out)
+}
+
+/// A node's `second_order = [𝒢_x, 𝒢_y, 𝒢_z]` at `path` (eq. (10.20)):
+/// three finite symmetric `nm × nm` matrices, symmetrised.
+pub(super) fn second_order(
+    path: &str,
+    g: &[Vec<Vec<f64>>],
+    nm: usize,
+) -> Result<SecondOrder, ModelError> {
+    if g.len() != 3 {
+        return Err(err(
+            path,
+            format!(
+                "expected 3 matrices [G_x, G_y, G_z] (one per body axis), found {}",
+                g.len()
+            ),
+        ));
+    }
+    let mut out: [DMatrix<f64>; 3] = std::array::from_fn(|_| DMatrix::zeros(0, 0));
+    for (i, rows) in g.iter().enumerate() {
+        out[i] = square(&format!("{path}[{i}]"), rows, nm)?;
+    }
+    Ok(SecondOrder::General(Box::new(out)))
+}
+
+/// A node with a general second-order term (eq. (10.20)) needs the body's
+/// geometric stiffness per unit load (`field`): the error at the first
+/// such node's `second_order` otherwise (`nodes_path` its table).
+pub(super) fn second_order_needs_field(
+    nodes_path: &str,
+    field_path: &str,
+    body: &FlexBody,
+) -> Result<(), ModelError> {
+    let first = body
+        .nodes
+        .iter()
+        .position(|n| matches!(n.fs, Some(SecondOrder::General(_))));
+    match (first, &body.field) {
+        (Some(k), None) => Err(err(
+            format!("{nodes_path}[{k}].second_order"),
+            format!("expected the body's geometric stiffness per unit load ({field_path}) for a node with a second-order term, found none"),
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// Validates SID data at `path` (e.g. `body[1].flex.sid`) into a body
@@ -173,6 +229,11 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
         body.field = Some(super::geometric_stiffness::field_stiffening(&gp, g, nm)?);
     }
     node_foreshortening(path, s, &mut body)?;
+    second_order_needs_field(
+        &format!("{path}.nodes"),
+        &format!("{path}.geometric_stiffness"),
+        &body,
+    )?;
     Ok(body)
 }
 
@@ -180,7 +241,10 @@ pub fn sid_body(path: &str, s: &SidSpec) -> Result<FlexBody, ModelError> {
 /// a unit `foreshortening_axis` and the body's `geometric_stiffness` are
 /// required; the axis alone is an error too.
 fn node_foreshortening(path: &str, s: &SidSpec, body: &mut FlexBody) -> Result<(), ModelError> {
-    let any = body.nodes.iter().any(|n| n.fs.is_some());
+    let any = body
+        .nodes
+        .iter()
+        .any(|n| matches!(n.fs, Some(SecondOrder::Axis(_))));
     let ap = format!("{path}.foreshortening_axis");
     match (&s.foreshortening_axis, any) {
         (None, false) => Ok(()),
@@ -565,6 +629,7 @@ pub fn sid_spec(body: &FlexBody) -> SidSpec {
                     .any(|v| v.amax() > 0.0)
                     .then(|| n.psi.iter().map(arr3).collect()),
                 foreshortening: node_fs(body, n),
+                second_order: node_second_order(body, n),
             })
             .collect(),
     }
@@ -573,10 +638,23 @@ pub fn sid_spec(body: &FlexBody) -> SidSpec {
 /// A stiffened beam's node foreshortening matrix as rows (eq. (10.9)), for
 /// its SID file; `None` for other bodies.
 fn node_fs(body: &FlexBody, n: &FlexNode) -> Option<Vec<Vec<f64>>> {
-    let g = n.fs.as_ref().filter(|_| body.geometric_stiffening)?;
-    Some(
-        (0..g.nrows())
-            .map(|i| (0..g.ncols()).map(|j| g[(i, j)]).collect())
-            .collect(),
-    )
+    match n.fs.as_ref().filter(|_| body.geometric_stiffening)? {
+        SecondOrder::Axis(g) => Some(rows_of(g)),
+        SecondOrder::General(_) => None,
+    }
+}
+
+/// A SID or nodal body's node `second_order` (eq. (10.20)) as rows, for
+/// its SID file; `None` for other nodes.
+fn node_second_order(body: &FlexBody, n: &FlexNode) -> Option<Vec<Vec<Vec<f64>>>> {
+    match n.fs.as_ref().filter(|_| body.geometric_stiffening)? {
+        SecondOrder::Axis(_) => None,
+        SecondOrder::General(g) => Some(g.iter().map(rows_of).collect()),
+    }
+}
+
+fn rows_of(g: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    (0..g.nrows())
+        .map(|i| (0..g.ncols()).map(|j| g[(i, j)]).collect())
+        .collect()
 }

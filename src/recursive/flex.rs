@@ -9,6 +9,7 @@
 
 use super::spatial::skew;
 use crate::flex::body::FlexBody;
+use crate::flex::stiffening::SecondOrder;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 /// `½ (G_mn + G_nm)`: the symmetric part of a foreshortening matrix, the
@@ -19,15 +20,17 @@ fn g_sym(g: &DMatrix<f64>, m: usize, n: usize) -> f64 {
 }
 
 /// Elastic kinematics of a material point with undeformed position `p0`,
-/// shapes `phi` and foreshortening `fs`, in the body frame, eq. (R15):
+/// shapes `phi` and second-order term `fs`, in the body frame, eq. (R15):
 /// returns `(ρ, ρ̇, β)` with `ρ = p0 + Φη − ½ (ηᵀGη) x̂`,
 /// `ρ̇ = Σ_m ρ_,m η̇_m`, `β = −(η̇ᵀGη̇) x̂` (the part of `ρ̈` at `η̈ = 0`), and
-/// writes the shape columns `ρ_,m = Φ_m − (G_s η)_m x̂` into `shape`.
+/// writes the shape columns `ρ_,m = Φ_m − (G_s η)_m x̂` into `shape`; for a
+/// general term (docs/derivation.md (10.20)–(10.21)) `ρ = p0 + Φη + δ`,
+/// `δ_i = ½ ηᵀ𝒢_iη`, `ρ_,m = Φ_m + Σ_i (𝒢_iη)_m e_i`, `β_i = η̇ᵀ𝒢_iη̇`.
 pub fn point_kinematics(
     f: &FlexBody,
     p0: &Vector3<f64>,
     phi: &[Vector3<f64>],
-    fs: Option<&DMatrix<f64>>,
+    fs: Option<&SecondOrder>,
     eta: &[f64],
     eta_d: &[f64],
     shape: &mut [Vector3<f64>],
@@ -39,23 +42,45 @@ pub fn point_kinematics(
         shape[m] = phi[m];
     }
     let mut beta = Vector3::zeros();
-    if let (true, Some(g)) = (f.geometric_stiffening, fs) {
-        let x = f.fs_axis;
-        let (mut ege, mut edged) = (0.0, 0.0);
-        for m in 0..nm {
-            let mut ge = 0.0;
-            let mut gd = 0.0;
-            for n in 0..nm {
-                let gmn = g_sym(g, m, n);
-                ge += gmn * eta[n];
-                gd += gmn * eta_d[n];
+    match (f.geometric_stiffening, fs) {
+        (true, Some(SecondOrder::Axis(g))) => {
+            let x = f.fs_axis;
+            let (mut ege, mut edged) = (0.0, 0.0);
+            for m in 0..nm {
+                let mut ge = 0.0;
+                let mut gd = 0.0;
+                for n in 0..nm {
+                    let gmn = g_sym(g, m, n);
+                    ge += gmn * eta[n];
+                    gd += gmn * eta_d[n];
+                }
+                shape[m] -= x * ge;
+                ege += eta[m] * ge;
+                edged += eta_d[m] * gd;
             }
-            shape[m] -= x * ge;
-            ege += eta[m] * ge;
-            edged += eta_d[m] * gd;
+            rho -= x * (0.5 * ege);
+            beta = -x * edged;
         }
-        rho -= x * (0.5 * ege);
-        beta = -x * edged;
+        (true, Some(SecondOrder::General(gs))) => {
+            for (i, g) in gs.iter().enumerate() {
+                let (mut ege, mut edged) = (0.0, 0.0);
+                for m in 0..nm {
+                    let mut ge = 0.0;
+                    let mut gd = 0.0;
+                    for n in 0..nm {
+                        let gmn = g_sym(g, m, n);
+                        ge += gmn * eta[n];
+                        gd += gmn * eta_d[n];
+                    }
+                    shape[m][i] += ge;
+                    ege += eta[m] * ge;
+                    edged += eta_d[m] * gd;
+                }
+                rho[i] += 0.5 * ege;
+                beta[i] = edged;
+            }
+        }
+        _ => {}
     }
     let mut vel = Vector3::zeros();
     for m in 0..nm {

@@ -306,7 +306,7 @@ fn check_flex(what: &str, f: &FlexBody) -> Result<(), Unsupported> {
             psi,
             fs,
         } = p;
-        if phi.len() != nm || psi.len() != nm || fs.as_ref().is_some_and(|g| !square(g)) {
+        if phi.len() != nm || psi.len() != nm || fs.as_ref().is_some_and(|g| !g.is_n_by_n(nm)) {
             return refuse(format!(
                 "{what}: a particle's shapes do not have {nm} modes"
             ));
@@ -320,7 +320,7 @@ fn check_flex(what: &str, f: &FlexBody) -> Result<(), Unsupported> {
             psi,
             fs,
         } = n;
-        if phi.len() != nm || psi.len() != nm || fs.as_ref().is_some_and(|g| !square(g)) {
+        if phi.len() != nm || psi.len() != nm || fs.as_ref().is_some_and(|g| !g.is_n_by_n(nm)) {
             return refuse(format!(
                 "{what}: node {name}'s shapes do not have {nm} modes"
             ));
