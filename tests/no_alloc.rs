@@ -252,6 +252,78 @@ fn load_case_stiffening_does_not_allocate() {
     }
 }
 
+/// Nodes with a general second-order term (docs/derivation.md
+/// (10.20)–(10.22)) allocate nothing in the derivative or a step, in both
+/// formulations: `tree8_flexible` with its nodal body b4 given load cases
+/// and `second_order` at every node (a child's hinge and a VSCMG's mass on
+/// them: the particle path), and its beam b6 (a child at its tip, one at a
+/// node, a VSCMG on a node) exported as SID invariants whose nodes carry
+/// `second_order = −x̂_i G_n` (the invariants path, the device's load
+/// cases in the field).
+#[test]
+fn second_order_nodes_do_not_allocate() {
+    use gyroflex::flex::stiffening::SecondOrder;
+    use gyroflex::model::flex_build::build_flex;
+    use gyroflex::model::schema::GeometricStiffnessSpec;
+    use nalgebra::Vector3;
+    let mut s = spec_named("tree8_flexible");
+    let b4 = s.bodies.iter_mut().find(|b| b.name == "b4").unwrap();
+    let nodal = b4.flex.as_mut().unwrap().nodal.as_mut().unwrap();
+    let nm = nodal.modes.len();
+    let m1 = |v: f64| vec![vec![v; nm]; nm];
+    nodal.geometric_stiffness = Some(GeometricStiffnessSpec {
+        translation: (0..3).map(|_| m1(0.5)).collect(),
+        linear: (0..3).map(|_| (0..3).map(|_| m1(0.5)).collect()).collect(),
+    });
+    for n in nodal.nodes.iter_mut() {
+        n.second_order = Some(vec![m1(-0.3), m1(0.2), m1(0.1)]);
+    }
+    let i6 = s.bodies.iter().position(|b| b.name == "b6").unwrap();
+    let b6 = &s.bodies[i6];
+    let hinge = Vector3::from(b6.joint.child_frame.position);
+    let fb = build_flex("b6", b6.flex.as_ref().unwrap(), &hinge).unwrap();
+    let mut sid = gyroflex::model::sid::sid_spec(&fb);
+    sid.foreshortening_axis = None;
+    for (k, n) in sid.nodes.iter_mut().enumerate() {
+        n.foreshortening = None;
+        if let Some(SecondOrder::Axis(g)) = fb.nodes[k].fs.as_ref() {
+            let rows = |i: usize| {
+                let gi = g * -fb.fs_axis[i];
+                (0..gi.nrows())
+                    .map(|r| (0..gi.ncols()).map(|c| gi[(r, c)]).collect())
+                    .collect()
+            };
+            n.second_order = Some((0..3).map(rows).collect());
+        }
+    }
+    let f6 = s.bodies[i6].flex.as_mut().unwrap();
+    f6.beam = None;
+    f6.sid = Some(sid);
+    let m = build(&s);
+    let general = |name: &str| {
+        let f = m.bodies[m.body_index(name).unwrap()].flex.as_ref().unwrap();
+        f.geometric_stiffening
+            && f.nodes
+                .iter()
+                .any(|n| matches!(n.fs, Some(SecondOrder::General(_))))
+    };
+    assert!(general("b4") && general("b6"));
+    let mut engines = vec![Engine::global(&m)];
+    engines.push(Engine::recursive(&m).unwrap());
+    for engine in engines {
+        let mut sim = Simulation::with_engine(m.clone(), engine);
+        sim.advance_to(0.01).unwrap();
+        let x = sim.state().x.clone();
+        let mut dx = vec![0.0; x.len()];
+        let n = allocations(|| {
+            sim.derivative(&x, &mut dx).unwrap();
+            sim.advance_to(0.05).unwrap();
+        });
+        assert_eq!(n, 0, "{}: allocated {n} times", sim.formulation_in_use());
+        assert!(dx.iter().all(|v| v.is_finite()));
+    }
+}
+
 /// `tree8_flexible` with an imbalanced wheel on every device (rigid points
 /// and flexible nodes; docs/derivation.md §14): simple on all, then fully
 /// coupled on all (the recursion's on rigid points and on nodes,

@@ -188,7 +188,10 @@ pub(super) fn second_order_needs_field(
     match (first, &body.field) {
         (Some(k), None) => Err(err(
             format!("{nodes_path}[{k}].second_order"),
-            format!("expected the body's geometric stiffness per unit load ({field_path}) for a node with a second-order term, found none"),
+            format!(
+                "expected the body's geometric stiffness per unit load ({}) for a node with a second-order term, found none",
+                field_path.trim_start_matches('.')
+            ),
         )),
         _ => Ok(()),
     }
