@@ -582,8 +582,11 @@ fn freqs(m: &Model, lam: f64) -> Vec<f64> {
 /// beam's node foreshortening, eq. (10.9)), all 20, to 1e-10 relative (the
 /// same Lagrangian, linearized by the same central differences; round-off
 /// ~1e-13 of the forces over the step). Without `second_order` the tip
-/// mass's pull does not stiffen the SID body: its frequencies differ from
-/// the beam's by more than 1 % at λ = 8 (measured and printed).
+/// mass's pull does not stiffen the SID body: its oscillatory frequencies
+/// differ from the beam's by more than 1 % at λ = 8 (measured and printed,
+/// with the number of oscillatory modes: a mode that the missing
+/// stiffening leaves statically unstable has a real eigenvalue and is not
+/// listed, so the sorted lists may then pair different modes).
 #[test]
 fn spinning_cantilever_with_tip_mass_has_the_beams_frequencies() {
     let s = spinning_with_tip_mass();
@@ -611,8 +614,8 @@ fn spinning_cantilever_with_tip_mass_has_the_beams_frequencies() {
                 .map(|(a, b)| (a - b).abs() / a)
                 .fold(0.0, f64::max);
             println!(
-                "λ = 8: lowest beam {:.6} Hz, without second_order {:.6} Hz; largest relative difference {d:.3e}",
-                fb[0], fl[0]
+                "λ = 8: lowest beam {:.6} Hz ({} oscillatory modes), without second_order {:.6} Hz ({}); largest relative difference {d:.3e}",
+                fb[0], fb.len(), fl[0], fl.len()
             );
             assert!(d > 1e-2, "{d:e}");
         }
