@@ -319,7 +319,7 @@ fn rotating_cantilever_through_a_sid_layout_file_has_the_published_frequency() {
     let n = fb.n_modes;
     let mut oe_zz = DMatrix::zeros(n, n);
     for p in &fb.particles {
-        if let Some(g) = &p.fs {
+        if let Some(gyroflex::flex::stiffening::SecondOrder::Axis(g)) = &p.fs {
             oe_zz += g * (p.mass * p.r_PB_B.x);
         }
     }
