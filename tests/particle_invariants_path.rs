@@ -5,8 +5,8 @@
 //! eq. (10.7) (`Workspace::with_particle_sums`) to round-off at random
 //! states, on the example models with such bodies (nodal data: the space
 //! robot, the space structure, the flexible tree) and on the flexible-array
-//! bus with its beams' stiffening turned off. A stiffened beam (the
-//! example beams' default) keeps the particle path.
+//! bus with its beams' stiffening turned off. Stiffened beams take their
+//! invariant form too: tests/stiffened_invariant_form.rs.
 
 mod common;
 
@@ -85,35 +85,19 @@ fn invariants_path_agrees_with_the_particle_sums() {
         for (j, b) in m.bodies.iter().enumerate() {
             if let Some(f) = &b.flex {
                 assert_eq!(
-                    ws.particle_invariants[j].is_some(),
-                    f.invariants.is_none() && !f.geometric_stiffening,
+                    ws.uses_invariant_form(j),
+                    f.invariants.is_none(),
                     "{name}: body {}",
                     b.name
                 );
             }
         }
         assert!(
-            ws.particle_invariants.iter().any(Option::is_some),
+            (0..m.bodies.len()).any(|j| ws.uses_invariant_form(j)),
             "{name}: no body takes the invariants path"
         );
         let d = worst_difference(&m, 20, 7);
         eprintln!("{name}: worst relative difference {d:.2e}");
         assert!(d <= 1e-11, "{name}: {d:e}");
-    }
-}
-
-/// Stiffened beams (the spin-up, the flexible-array bus as given) keep the
-/// particle path: their foreshortening terms (eq. (10.9)–(10.13)) have no
-/// invariants here.
-#[test]
-fn stiffened_beam_keeps_the_particle_path() {
-    for name in ["spin_up", "bus_4vscmg_flex_arrays"] {
-        let m = build(&spec_named(name));
-        let ws = Workspace::new(&m);
-        assert!(m
-            .bodies
-            .iter()
-            .any(|b| b.flex.as_ref().is_some_and(|f| f.geometric_stiffening)));
-        assert!(ws.particle_invariants.iter().all(Option::is_none), "{name}");
     }
 }

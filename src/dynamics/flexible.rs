@@ -7,7 +7,6 @@
 use super::field_stiffening::{add_field_terms, BodySums};
 use super::workspace::Workspace;
 use crate::flex::body::FlexBody;
-use crate::flex::invariants::ModalInvariants;
 use crate::model::Model;
 use nalgebra::{Matrix3, Vector3};
 
@@ -20,17 +19,18 @@ pub fn add_flexible_terms(model: &Model, ws: &mut Workspace, x: &[f64], j: usize
     let nz = ws.mz.nrows();
     let body = &model.bodies[j];
     let Some(f) = body.flex.as_ref() else { return };
-    if let Some(inv) = &f.invariants {
-        add_invariant_terms(model, ws, x, j, inv);
+    if f.invariants.is_some() {
+        add_invariant_terms(model, ws, x, j, f);
         add_modal_springs(f, ws, x);
         return;
     }
-    // A beam or nodal body without stiffening: the same sums from the
-    // invariants of its particles (eq. (11.1)–(11.2), exact for them),
-    // O(n_m²) instead of O(particles · n_m²) (docs/derivation.md §11).
-    if let Some(inv) = ws.particle_invariants[j].take() {
-        add_invariant_terms(model, ws, x, j, &inv);
-        ws.particle_invariants[j] = Some(inv);
+    // A beam or nodal body: the same sums from its invariant form (the
+    // invariants of its particles, eq. (11.1)–(11.2), and their
+    // foreshortening as field points, eq. (10.17)–(10.18), exact for
+    // them), O(n_m²) instead of O(particles · n_m²) (docs/derivation.md §11).
+    if let Some(form) = ws.invariant_form[j].take() {
+        add_invariant_terms(model, ws, x, j, &form);
+        ws.invariant_form[j] = Some(form);
         add_modal_springs(f, ws, x);
         return;
     }
@@ -175,17 +175,13 @@ fn add_modal_springs(f: &FlexBody, ws: &mut Workspace, x: &[f64]) {
 /// upper triangle of `ws.mz` and to `ws.qz`: the sums of eq. (10.7) and
 /// (10.4) written with the invariants, eq. (11.3)–(11.7), so that they equal
 /// the particle sums to round-off. Cost O(n_m²) per body plus O(|S|²).
-fn add_invariant_terms(
-    model: &Model,
-    ws: &mut Workspace,
-    x: &[f64],
-    j: usize,
-    inv: &ModalInvariants,
-) {
+/// `f` is body `j`'s flexible data in invariant form: its own (a SID body)
+/// or the workspace's (`Workspace::invariant_form`).
+fn add_invariant_terms(model: &Model, ws: &mut Workspace, x: &[f64], j: usize, f: &FlexBody) {
     let l = ws.layout;
     let nu = l.nu;
     let body = &model.bodies[j];
-    let f = body.flex.as_ref().expect("a flexible body");
+    let inv = f.invariants.as_ref().expect("a body in invariant form");
     let nm = f.n_modes;
     let fu = f.u_offset;
     let (eta, eta_d) = f.modal_state(x, l.nq);

@@ -1,7 +1,7 @@
 //! Preallocated scratch space for one model: every algorithm writes here, so
 //! that nothing is allocated once a simulation is set up.
 
-use crate::flex::invariants::ModalInvariants;
+use crate::flex::body::FlexBody;
 use crate::hinge::HingeMotion;
 use crate::math::rotation::Quat;
 use crate::model::Model;
@@ -208,11 +208,14 @@ pub struct Workspace {
     pub channel_column: Vec<f64>,
     /// Power of the external loads at the last assembly, eq. (13.5).
     pub ext_power: f64,
-    /// Per body: the invariants of a beam or nodal body without geometric
-    /// stiffening, from its particles (eq. (11.1)–(11.2)), through which
-    /// its mass terms are assembled (`flexible::add_flexible_terms`);
-    /// `None` for rigid, SID and stiffened bodies.
-    pub particle_invariants: Vec<Option<ModalInvariants>>,
+    /// Per body: a beam or nodal body in invariant form
+    /// ([`FlexBody::invariant_form`]: the invariants of its particles, eq.
+    /// (11.1)–(11.2), and, when it is stiffened, their foreshortening as
+    /// field points, eq. (10.17)–(10.18)), through which its mass terms
+    /// are assembled (`flexible::add_flexible_terms`), O(n_m²) instead of
+    /// O(particles · n_m²); `None` for rigid and SID bodies (and where the
+    /// particle sums are asked for, [`Workspace::with_particle_sums`]).
+    pub invariant_form: Vec<Option<Box<FlexBody>>>,
     /// The dedicated derivative of one rigid body with VSCMGs
     /// (`cluster.rs`, docs/derivation.md §15) when the model is one.
     pub cluster: Option<Box<super::cluster::RigidCluster>>,
@@ -351,15 +354,10 @@ impl Workspace {
             rhs: vec![0.0; nz],
             channel_column: vec![0.0; nz],
             ext_power: 0.0,
-            particle_invariants: model
+            invariant_form: model
                 .bodies
                 .iter()
-                .map(|b| match &b.flex {
-                    Some(f) if f.invariants.is_none() && !f.geometric_stiffening => {
-                        Some(ModalInvariants::from_particles(f))
-                    }
-                    _ => None,
-                })
+                .map(|b| b.flex.as_ref().and_then(FlexBody::invariant_form).map(Box::new))
                 .collect(),
             cluster: super::cluster::RigidCluster::try_new(model).map(Box::new),
         }
@@ -380,11 +378,18 @@ impl Workspace {
     }
 
     /// A workspace that assembles every beam and nodal body from its
-    /// particles (eq. (10.7)), as a stiffened one is: the reference of
-    /// the test that the invariants path agrees with the particle sums.
+    /// particles (eq. (10.7), (10.10)–(10.11)): the reference of the tests
+    /// that the invariants path agrees with the particle sums
+    /// (tests/particle_invariants_path.rs).
     pub fn with_particle_sums(model: &Model) -> Workspace {
         let mut ws = Workspace::new(model);
-        ws.particle_invariants.iter_mut().for_each(|p| *p = None);
+        ws.invariant_form.iter_mut().for_each(|p| *p = None);
         ws
+    }
+
+    /// Whether body `j`'s mass terms are assembled from its invariant
+    /// form rather than from its particles.
+    pub fn uses_invariant_form(&self, j: usize) -> bool {
+        self.invariant_form[j].is_some()
     }
 }

@@ -8,6 +8,21 @@ use super::invariants::ModalInvariants;
 use super::stiffening::FieldStiffening;
 
 impl FlexBody {
+    /// The invariant form the formulations assemble a beam or nodal body
+    /// through (`dynamics::Workspace::invariant_form`, the recursion's
+    /// `Workspace`), built once with the workspace so that no particle is
+    /// summed in the stepping path: [`FlexBody::in_invariant_form`] when
+    /// it is exact, `None` for a SID body (already in that form) and for a
+    /// stiffened body with both load cases and foreshortening particles
+    /// (`in_invariant_form` keeps the load cases alone; no model builds
+    /// one, and it keeps the particle path).
+    pub fn invariant_form(&self) -> Option<FlexBody> {
+        let both = self.geometric_stiffening
+            && self.field.is_some()
+            && self.particles.iter().any(|p| p.fs.is_some());
+        (self.invariants.is_none() && !both).then(|| self.in_invariant_form())
+    }
+
     /// This body with its particles replaced by their modal invariants
     /// (eq. (11.1)–(11.2)) and, when it is stiffened, their foreshortening
     /// by its load cases (eq. (10.18)) and field points (eq. (10.17)):

@@ -216,7 +216,10 @@ fn body_forces(model: &Model, ws: &mut Workspace, j: usize, x: &[f64], load: Loa
     if let (Some(fi), Some(fb)) = (b.flex, body.flex.as_ref()) {
         let eta = &x[fb.q_offset..fb.q_offset + fb.n_modes];
         let eta_d = &x[l.nq + fb.u_offset..l.nq + fb.u_offset + fb.n_modes];
-        flexible_body(fb, &mut ws.flex[fi], b, &g_B, eta, eta_d, inputs.is_some());
+        // Its invariant form when it has one (built with the workspace),
+        // eq. (R36)–(R38); its particles otherwise, eq. (R17)–(R18).
+        let mass = ws.mass_form[fi].as_ref().unwrap_or(fb);
+        flexible_body(mass, &mut ws.flex[fi], b, &g_B, eta, eta_d, inputs.is_some());
     }
     if let Some(inp) = inputs {
         // Point loads and the external loads' power, eq. (R27)–(R28).

@@ -191,6 +191,14 @@ pub struct Workspace {
     /// Fully coupled wheels' leaves (docs/recursive.md §12), per device.
     pub(super) wheel: Vec<super::wheel_leaf::WheelLeaf>,
     pub(super) flex: Vec<FlexScratch>,
+    /// Per flexible body (indexed as `flex`): its mass data in invariant
+    /// form ([`FlexBody::invariant_form`]: its particles' invariants, eq.
+    /// (11.1)–(11.2), and their foreshortening as field points, eq.
+    /// (10.17)–(10.18)), through which `modal::flexible_body` sums it
+    /// (eq. (R36)–(R38)) instead of over its particles (eq. (R17)–(R18));
+    /// `None` for a SID body and where the particle sums are asked for
+    /// ([`Workspace::with_particle_sums`]).
+    pub(super) mass_form: Vec<Option<FlexBody>>,
     /// Per body on a flexible parent's node: the columns `N_c,m` (child
     /// frame) of the parent's modal rates in its velocity, eq. (R21).
     pub(super) node_cols: Vec<Vec<Vector6<f64>>>,
@@ -214,6 +222,7 @@ impl Workspace {
         let layout = StateLayout::of(model);
         let mut bodies = vec![BodyScratch::default(); model.bodies.len()];
         let mut flex = Vec::new();
+        let mut mass_form = Vec::new();
         for (b, body) in bodies.iter_mut().zip(&model.bodies) {
             b.inertia = spatial_inertia(body.mass, &body.r_CB_B, &body.I_C_B);
             for (k, d) in body.joint.drives.iter().enumerate() {
@@ -223,6 +232,7 @@ impl Workspace {
             if let Some(f) = &body.flex {
                 b.flex = Some(flex.len());
                 flex.push(FlexScratch::new(f));
+                mass_form.push(f.invariant_form());
             }
         }
         let mut node_cols = vec![Vec::new(); model.bodies.len()];
@@ -256,6 +266,7 @@ impl Workspace {
             dev: vec![DeviceScratch::default(); model.devices.len()],
             wheel,
             flex,
+            mass_form,
             node_cols,
             dev_cols,
             x_still: vec![0.0; layout.len()],
@@ -275,5 +286,26 @@ impl Workspace {
             Ok(ws) => ws,
             Err(e) => panic!("{e}"),
         }
+    }
+
+    /// Scratch space for `model` that sums every beam and nodal body over
+    /// its particles (eq. (R17)–(R18)): the reference of the tests that
+    /// the invariant form agrees with the particle sums
+    /// (tests/particle_invariants_path.rs).
+    ///
+    /// # Panics
+    /// As [`Workspace::new`].
+    pub fn with_particle_sums(model: &Model) -> Workspace {
+        let mut ws = Self::new(model);
+        ws.mass_form.iter_mut().for_each(|f| *f = None);
+        ws
+    }
+
+    /// Whether flexible body `j`'s mass terms are summed from its
+    /// invariant form rather than from its particles.
+    pub fn uses_invariant_form(&self, j: usize) -> bool {
+        self.bodies[j]
+            .flex
+            .is_some_and(|fi| self.mass_form[fi].is_some())
     }
 }
