@@ -221,7 +221,12 @@ fn quantity_difference(a: &SystemQuantities, b: &SystemQuantities) -> f64 {
 fn stiffened_beams_take_their_invariant_form_and_agree_with_the_particle_sums() {
     for (name, m) in models() {
         let beams: Vec<usize> = (0..m.bodies.len())
-            .filter(|&j| m.bodies[j].flex.as_ref().is_some_and(|f| f.invariants.is_none()))
+            .filter(|&j| {
+                m.bodies[j]
+                    .flex
+                    .as_ref()
+                    .is_some_and(|f| f.invariants.is_none())
+            })
             .collect();
         let (mut gf, mut gs) = (
             dynamics::Workspace::new(&m),
@@ -232,8 +237,14 @@ fn stiffened_beams_take_their_invariant_form_and_agree_with_the_particle_sums() 
             recursive::Workspace::with_particle_sums(&m),
         );
         for &j in &beams {
-            assert!(gf.uses_invariant_form(j) && rf.uses_invariant_form(j), "{name}");
-            assert!(!gs.uses_invariant_form(j) && !rs.uses_invariant_form(j), "{name}");
+            assert!(
+                gf.uses_invariant_form(j) && rf.uses_invariant_form(j),
+                "{name}"
+            );
+            assert!(
+                !gs.uses_invariant_form(j) && !rs.uses_invariant_form(j),
+                "{name}"
+            );
         }
         let g = compare(&m, &mut gf, &mut gs, 50);
         let r = compare(&m, &mut rf, &mut rs, 50);
@@ -326,7 +337,11 @@ fn outputs_of_the_spin_up_and_the_flexible_bus_are_unchanged() {
                 names.len(),
                 names[at]
             );
-            assert!(worst < 1e-10, "{name} {formulation}: {} {worst:e}", names[at]);
+            assert!(
+                worst < 1e-10,
+                "{name} {formulation}: {} {worst:e}",
+                names[at]
+            );
         }
     }
 }

@@ -245,6 +245,14 @@ impl RowWriter<'_, '_> {
     /// Checks the drift monitor at the simulation's current state and
     /// writes its row.
     fn row(&mut self, sim: &mut Simulation) -> Result<(), SimError> {
+        self.check(sim)?;
+        self.dense_row(sim)
+    }
+
+    /// Checks the drift monitor at the simulation's current state, which
+    /// must be one the integrator stepped to (a step's end), not one of its
+    /// dense output (docs/solvers.md §3a).
+    fn check(&mut self, sim: &mut Simulation) -> Result<(), SimError> {
         for d in sim.check_drift()?.into_iter().flatten() {
             (self.obs.warn)(format!(
                 "at t = {}: {} = {:.2e} exceeds {DRIFT_WARNING:e}: the integration is inaccurate; {}",
@@ -254,6 +262,12 @@ impl RowWriter<'_, '_> {
                 likely_cause(&sim.model, sim.state())
             ));
         }
+        Ok(())
+    }
+
+    /// Writes the row of the simulation's current state (a step's end or
+    /// its dense output) without checking the drift monitor.
+    fn dense_row(&mut self, sim: &mut Simulation) -> Result<(), SimError> {
         let o = sim.evaluate()?;
         self.vals[0] = o.state().t;
         for (k, &var) in self.outputs.iter().enumerate() {
@@ -460,11 +474,19 @@ fn write_all_rows(
         }
         let t_stop = feed.next_time().filter(|&tr| tr < t_end).unwrap_or(t_end);
         let t_new = sim.step_toward(t_stop)?;
+        // Rows inside the step: the drift monitor is checked once, at the
+        // step's end (the integrator's own state, whose accuracy the
+        // tolerances control), not on the dense output, whose interpolation
+        // error relative to the energies of a start from rest is
+        // meaningless (docs/solvers.md §3a).
+        if times.peek().is_some_and(|&t_out| t_out < t_new - near) {
+            w.check(sim)?;
+        }
         while let Some(&t_out) = times.peek() {
             if t_out >= t_new - near {
                 break;
             }
-            sim.at_dense_time(t_out, |s| w.row(s))??;
+            sim.at_dense_time(t_out, |s| w.dense_row(s))??;
             w.flush_row().map_err(RunError::Io)?;
             times.next();
         }

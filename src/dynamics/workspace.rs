@@ -357,7 +357,12 @@ impl Workspace {
             invariant_form: model
                 .bodies
                 .iter()
-                .map(|b| b.flex.as_ref().and_then(FlexBody::invariant_form).map(Box::new))
+                .map(|b| {
+                    b.flex
+                        .as_ref()
+                        .and_then(FlexBody::invariant_form)
+                        .map(Box::new)
+                })
                 .collect(),
             cluster: super::cluster::RigidCluster::try_new(model).map(Box::new),
         }

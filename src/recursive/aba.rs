@@ -219,7 +219,15 @@ fn body_forces(model: &Model, ws: &mut Workspace, j: usize, x: &[f64], load: Loa
         // Its invariant form when it has one (built with the workspace),
         // eq. (R36)–(R38); its particles otherwise, eq. (R17)–(R18).
         let mass = ws.mass_form[fi].as_ref().unwrap_or(fb);
-        flexible_body(mass, &mut ws.flex[fi], b, &g_B, eta, eta_d, inputs.is_some());
+        flexible_body(
+            mass,
+            &mut ws.flex[fi],
+            b,
+            &g_B,
+            eta,
+            eta_d,
+            inputs.is_some(),
+        );
     }
     if let Some(inp) = inputs {
         // Point loads and the external loads' power, eq. (R27)–(R28).
