@@ -468,7 +468,11 @@ fn bad_imbalance_fields_are_refused_with_the_field_and_the_expectation() {
 /// (main just before the imbalance merge, checked to give the same bytes
 /// as after it), because the load-case stiffening's observer terms, merged
 /// first, moved the output `system.p` by round-off (≤ 1.1e-16 N s); every
-/// state column was unchanged.
+/// state column was unchanged. `bus_4vscmg_flex_arrays.csv` rewritten on
+/// branch spinfast: its stiffened beams now take their invariant form
+/// (tests/stiffened_invariant_form.rs), the same sums in another order,
+/// which moved 135 of its 167 columns by round-off (largest 4.4e-13
+/// absolute, ≤ 6.7e-12 relative; `system.p[3]` by 2.0e-16 N s).
 #[test]
 fn balanced_models_are_bit_identical_to_before() {
     let root = env!("CARGO_MANIFEST_DIR");
