@@ -472,7 +472,10 @@ fn bad_imbalance_fields_are_refused_with_the_field_and_the_expectation() {
 /// branch spinfast: its stiffened beams now take their invariant form
 /// (tests/stiffened_invariant_form.rs), the same sums in another order,
 /// which moved 135 of its 167 columns by round-off (largest 4.4e-13
-/// absolute, ≤ 6.7e-12 relative; `system.p[3]` by 2.0e-16 N s).
+/// absolute, ≤ 6.7e-12 relative; `system.p[3]` by 2.0e-16 N s), and
+/// `space_structure.csv` for its stiffened nodal bodies likewise (156 of
+/// 200 columns, largest 2.2e-13 absolute; components that are zero up to
+/// round-off, ~1e-19, by their own size).
 #[test]
 fn balanced_models_are_bit_identical_to_before() {
     let root = env!("CARGO_MANIFEST_DIR");
