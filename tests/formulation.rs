@@ -89,13 +89,14 @@ fn recursive_runs_the_flexible_model() {
 }
 
 /// (c) `auto`: the rigid example models (1–8 bodies) run global, the
-/// flexible ones recursive (SID bodies included, docs/recursive.md §8) —
-/// a 20-body rigid chain recursive; the
-/// thresholds are 16 bodies (rigid) and 1 body (with a flexible body).
+/// flexible ones of 3 bodies or more recursive (SID bodies included,
+/// docs/recursive.md §8), the 2-body spin-up global — a 20-body rigid
+/// chain recursive; the thresholds are 16 bodies (rigid) and 3 bodies
+/// (with a flexible body).
 #[test]
 fn auto_chooses_by_size_and_support() {
     assert_eq!(AUTO_RECURSIVE_MIN_BODIES, 16);
-    assert_eq!(AUTO_RECURSIVE_MIN_FLEX_BODIES, 1);
+    assert_eq!(AUTO_RECURSIVE_MIN_FLEX_BODIES, 3);
     let (mut rigid, mut flexible) = (0, 0);
     for p in gyroflex::examples::example_model_files() {
         let m = Model::from_file(&p).unwrap();
@@ -103,7 +104,10 @@ fn auto_chooses_by_size_and_support() {
         let flex = m.bodies.iter().any(|b| b.flex.is_some());
         let expected = if flex {
             flexible += 1;
-            "recursive"
+            match m.bodies.len() >= 3 {
+                true => "recursive",
+                false => "global",
+            }
         } else {
             rigid += 1;
             "global"

@@ -696,11 +696,15 @@ fn the_fully_coupled_wheel_on_a_flexible_node_conserves_momentum_and_energy() {
 }
 
 /// `formulation = "auto"` picks the recursion for a model with a flexible
-/// body (docs/recursive.md §8), now with a fully coupled wheel on its node
-/// too, as for the balanced wheel; `"recursive"` is accepted.
+/// body and 3 bodies or more (docs/recursive.md §8), now with a fully
+/// coupled wheel on its node too, as for the balanced wheel (the hub and
+/// beam with a rigid third body); `"recursive"` is accepted.
 #[test]
 fn auto_runs_the_fully_coupled_node_wheel_in_the_recursion() {
     let text = HUB_AND_BEAM.replace("OMEGA", &format!("{OMEGA_3000_RPM:?}"));
+    // A third body (rigid, on the hub) puts the model at auto's threshold.
+    let arm = "[[body]]\nname = \"arm\"\nparent = \"hub\"\nmass = 2.0\ninertia = [0.1, 0.1, 0.1]\n[body.joint]\ntype = \"fixed\"\n[[vscmg]]\n";
+    let text = text.replacen("[[vscmg]]\n", arm, 1);
     let mut s = spec_from_str(&text);
     let mut balanced = s.clone();
     balanced.vscmgs[0].imbalance = None;

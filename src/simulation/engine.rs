@@ -14,11 +14,12 @@ use crate::system::{Formulation, Inputs, Motion, MotorTorques, Solved, StateLayo
 pub const AUTO_RECURSIVE_MIN_BODIES: usize = 16;
 
 /// Models with a flexible body and at least this many bodies run the
-/// recursive formulation under `formulation = "auto"`: every such model
-/// (`docs/recursive.md` §7: with flexible bodies the recursion is faster at
-/// every measured size, 17 % for one body, 18–27 % on the flexible example
-/// models of 3–8 bodies).
-pub const AUTO_RECURSIVE_MIN_FLEX_BODIES: usize = 1;
+/// recursive formulation under `formulation = "auto"` (`docs/recursive.md`
+/// §7–8, measured with every beam and nodal body in its invariant form:
+/// instructions per derivative global / recursive, the spin-up (2 bodies)
+/// 20.2 k / 31.0 k, the flexible-array bus (3) 69.6 k / 60.0 k, the space
+/// robot 103.9 k / 73.0 k, the flexible tree (8) 184.5 k / 111.8 k).
+pub const AUTO_RECURSIVE_MIN_FLEX_BODIES: usize = 3;
 
 /// One formulation's workspace: the only one a simulation carries.
 #[derive(Debug, Clone)]
