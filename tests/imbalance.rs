@@ -468,7 +468,14 @@ fn bad_imbalance_fields_are_refused_with_the_field_and_the_expectation() {
 /// (main just before the imbalance merge, checked to give the same bytes
 /// as after it), because the load-case stiffening's observer terms, merged
 /// first, moved the output `system.p` by round-off (≤ 1.1e-16 N s); every
-/// state column was unchanged.
+/// state column was unchanged. `bus_4vscmg_flex_arrays.csv` rewritten on
+/// branch spinfast: its stiffened beams now take their invariant form
+/// (tests/stiffened_invariant_form.rs), the same sums in another order,
+/// which moved 135 of its 167 columns by round-off (largest 4.4e-13
+/// absolute, ≤ 6.7e-12 relative; `system.p[3]` by 2.0e-16 N s), and
+/// `space_structure.csv` for its stiffened nodal bodies likewise (156 of
+/// 200 columns, largest 2.2e-13 absolute; components that are zero up to
+/// round-off, ~1e-19, by their own size).
 #[test]
 fn balanced_models_are_bit_identical_to_before() {
     let root = env!("CARGO_MANIFEST_DIR");
@@ -691,11 +698,15 @@ fn the_fully_coupled_wheel_on_a_flexible_node_conserves_momentum_and_energy() {
 }
 
 /// `formulation = "auto"` picks the recursion for a model with a flexible
-/// body (docs/recursive.md §8), now with a fully coupled wheel on its node
-/// too, as for the balanced wheel; `"recursive"` is accepted.
+/// body and 3 bodies or more (docs/recursive.md §8), now with a fully
+/// coupled wheel on its node too, as for the balanced wheel (the hub and
+/// beam with a rigid third body); `"recursive"` is accepted.
 #[test]
 fn auto_runs_the_fully_coupled_node_wheel_in_the_recursion() {
     let text = HUB_AND_BEAM.replace("OMEGA", &format!("{OMEGA_3000_RPM:?}"));
+    // A third body (rigid, on the hub) puts the model at auto's threshold.
+    let arm = "[[body]]\nname = \"arm\"\nparent = \"hub\"\nmass = 2.0\ninertia = [0.1, 0.1, 0.1]\n[body.joint]\ntype = \"fixed\"\n[[vscmg]]\n";
+    let text = text.replacen("[[vscmg]]\n", arm, 1);
     let mut s = spec_from_str(&text);
     let mut balanced = s.clone();
     balanced.vscmgs[0].imbalance = None;
