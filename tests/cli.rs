@@ -200,7 +200,14 @@ fn simulate_holds_csv_inputs_between_rows() {
     let (_, base) = csv(&std::fs::read_to_string(&base_path).unwrap());
     let om = header.iter().position(|h| h == "cmg1.Omega").unwrap();
     let us = header.iter().position(|h| h == "cmg1.u_s").unwrap();
-    assert_eq!(rows[2][om], base[2][om], "Omega changed before the torque");
+    // Before the torque the runs differ only by the adaptive steps that
+    // end at the input's breakpoint (t = 0.2 s): round-off, against the
+    // torque's 1 rad/s per 0.1 s after it.
+    let before = (rows[2][om] - base[2][om]).abs();
+    assert!(
+        before < 1e-12 * base[2][om].abs(),
+        "Omega changed before the torque: {before:e}"
+    );
     assert_eq!(rows[1][us], 0.0);
     assert_eq!(rows[3][us], 0.5);
     // 0.8 s of 0.5 N m on I_Ws = 0.05 kg m²: +8 rad/s (within 1 % for the
