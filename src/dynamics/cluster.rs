@@ -16,7 +16,7 @@
 use super::vec3::{self, add, cross, dot, mul, mul_t, scale, sub, A3};
 use super::workspace::Workspace;
 use crate::hinge::{hinge_deflection, hinge_motion, HingeMotion, MAX_HINGE_SPEEDS};
-use crate::math::rotation::{quat_conj, quat_mul, quat_to_matrix, Quat};
+use crate::math::rotation::{quat_conj, quat_mul, quat_rows, quat_to_matrix, Quat};
 use crate::model::{Channel, JointKind, LoadFrame, LoadSite, Model};
 use crate::system::drive::{hinge_drive_force, servo};
 use crate::system::{DeviceMotion, DynamicsError, Inputs, Motion, Solved};
@@ -661,30 +661,6 @@ fn hinge_accelerations(
         alpha += bs.w[a] * rhs[a];
     }
     Ok(vec3::of(&alpha))
-}
-
-/// The rows of the rotation matrix of a unit quaternion (as
-/// `quat_to_matrix`).
-#[inline(always)]
-fn quat_rows(q: &Quat) -> [A3; 3] {
-    let [w, x, y, z] = *q;
-    [
-        [
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y - w * z),
-            2.0 * (x * z + w * y),
-        ],
-        [
-            2.0 * (x * y + w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z - w * x),
-        ],
-        [
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ],
-    ]
 }
 
 fn vec3_matrix(m: &[A3; 3]) -> Matrix3<f64> {

@@ -26,19 +26,35 @@ pub fn quat_norm(q: &Quat) -> f64 {
     (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt()
 }
 
+/// The rows of the direction cosine matrix `C(q)`, eq. (2.1), as arrays
+/// (the rigid cluster's derivative works on `[f64; 3]`).
+#[inline(always)]
+pub fn quat_rows(q: &Quat) -> [[f64; 3]; 3] {
+    let [w, x, y, z] = *q;
+    [
+        [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (x * z + w * y),
+        ],
+        [
+            2.0 * (x * y + w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z - w * x),
+        ],
+        [
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+    ]
+}
+
 /// Direction cosine matrix `C(q)`, eq. (2.1).
 pub fn quat_to_matrix(q: &Quat) -> Matrix3<f64> {
-    let [w, x, y, z] = *q;
+    let [r0, r1, r2] = quat_rows(q);
     Matrix3::new(
-        1.0 - 2.0 * (y * y + z * z),
-        2.0 * (x * y - w * z),
-        2.0 * (x * z + w * y),
-        2.0 * (x * y + w * z),
-        1.0 - 2.0 * (x * x + z * z),
-        2.0 * (y * z - w * x),
-        2.0 * (x * z - w * y),
-        2.0 * (y * z + w * x),
-        1.0 - 2.0 * (x * x + y * y),
+        r0[0], r0[1], r0[2], r1[0], r1[1], r1[2], r2[0], r2[1], r2[2],
     )
 }
 
