@@ -19,6 +19,36 @@ fn g_sym(g: &DMatrix<f64>, m: usize, n: usize) -> f64 {
     0.5 * (g[(m, n)] + g[(n, m)])
 }
 
+/// One quadratic term `½ (ηᵀGη) d` of a point's second-order displacement
+/// along the direction `d` (a beam's `−x̂`, eq. (R15); a general term's
+/// `e_i`, docs/derivation.md (10.20)–(10.21)): adds `½ (ηᵀG_sη) d` to `ρ`,
+/// `(G_sη)_m d` to the shape columns and `(η̇ᵀG_sη̇) d` to `β`.
+fn add_quadratic(
+    g: &DMatrix<f64>,
+    d: Vector3<f64>,
+    eta: &[f64],
+    eta_d: &[f64],
+    shape: &mut [Vector3<f64>],
+    rho: &mut Vector3<f64>,
+    beta: &mut Vector3<f64>,
+) {
+    let nm = eta.len();
+    let (mut ege, mut edged) = (0.0, 0.0);
+    for m in 0..nm {
+        let (mut ge, mut gd) = (0.0, 0.0);
+        for n in 0..nm {
+            let gmn = g_sym(g, m, n);
+            ge += gmn * eta[n];
+            gd += gmn * eta_d[n];
+        }
+        shape[m] += d * ge;
+        ege += eta[m] * ge;
+        edged += eta_d[m] * gd;
+    }
+    *rho += d * (0.5 * ege);
+    *beta += d * edged;
+}
+
 /// Elastic kinematics of a material point with undeformed position `p0`,
 /// shapes `phi` and second-order term `fs`, in the body frame, eq. (R15):
 /// returns `(ρ, ρ̇, β)` with `ρ = p0 + Φη − ½ (ηᵀGη) x̂`,
@@ -44,40 +74,11 @@ pub fn point_kinematics(
     let mut beta = Vector3::zeros();
     match (f.geometric_stiffening, fs) {
         (true, Some(SecondOrder::Axis(g))) => {
-            let x = f.fs_axis;
-            let (mut ege, mut edged) = (0.0, 0.0);
-            for m in 0..nm {
-                let mut ge = 0.0;
-                let mut gd = 0.0;
-                for n in 0..nm {
-                    let gmn = g_sym(g, m, n);
-                    ge += gmn * eta[n];
-                    gd += gmn * eta_d[n];
-                }
-                shape[m] -= x * ge;
-                ege += eta[m] * ge;
-                edged += eta_d[m] * gd;
-            }
-            rho -= x * (0.5 * ege);
-            beta = -x * edged;
+            add_quadratic(g, -f.fs_axis, eta, eta_d, shape, &mut rho, &mut beta);
         }
         (true, Some(SecondOrder::General(gs))) => {
-            for (i, g) in gs.iter().enumerate() {
-                let (mut ege, mut edged) = (0.0, 0.0);
-                for m in 0..nm {
-                    let mut ge = 0.0;
-                    let mut gd = 0.0;
-                    for n in 0..nm {
-                        let gmn = g_sym(g, m, n);
-                        ge += gmn * eta[n];
-                        gd += gmn * eta_d[n];
-                    }
-                    shape[m][i] += ge;
-                    ege += eta[m] * ge;
-                    edged += eta_d[m] * gd;
-                }
-                rho[i] += 0.5 * ege;
-                beta[i] = edged;
+            for (g, dir) in gs.iter().zip([Vector3::x(), Vector3::y(), Vector3::z()]) {
+                add_quadratic(g, dir, eta, eta_d, shape, &mut rho, &mut beta);
             }
         }
         _ => {}
